@@ -19,7 +19,7 @@ fn bench(c: &mut Criterion) {
         let st = static_solve::structure(&sys).unwrap();
         let p = SteadyParams::default();
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter(|| static_solve::solve_with(&sys, &st, &p, None).unwrap())
+            b.iter(|| static_solve::solve_with(&sys, &st, sys.operating_point(), &p, None).unwrap())
         });
     }
     g.finish();
@@ -49,10 +49,10 @@ fn bench(c: &mut Criterion) {
         let mut r = vec![0.0; sys.len()];
         let mut a = Vec::new();
         g.bench_with_input(BenchmarkId::new("residual", n), &n, |b, _| {
-            b.iter(|| sys.residual(&x, &z, 1.0, &mut r))
+            b.iter(|| sys.residual(&x, &z, sys.operating_point(), &mut r))
         });
         g.bench_with_input(BenchmarkId::new("jacobian", n), &n, |b, _| {
-            b.iter(|| sys.jacobian_a(&x, &z, 1.0, &mut a))
+            b.iter(|| sys.jacobian_a(&x, &z, sys.operating_point(), &mut a))
         });
     }
     g.finish();

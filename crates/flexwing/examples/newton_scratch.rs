@@ -13,7 +13,7 @@ fn main() {
     let m = d.to_model().unwrap();
     let sys = flexwing::system::System::new(&m).unwrap();
     let st = flexwing::static_solve::structure(&sys).unwrap();
-    let p = flexwing::static_solve::SteadyProblem::new(&sys, 1.0);
+    let p = flexwing::static_solve::SteadyProblem::new(&sys, sys.operating_point().clone());
     let mut x = sys.initial_state();
     let nn = sys.len();
     let mut r = vec![0.0; nn];

@@ -18,7 +18,7 @@ fn main() {
     let reps = 200;
     let t = Instant::now();
     for _ in 0..reps {
-        sys.jacobian_a(&x, &z, 1.0, &mut vals);
+        sys.jacobian_a(&x, &z, sys.operating_point(), &mut vals);
     }
     let tj = t.elapsed() / reps;
     let t = Instant::now();

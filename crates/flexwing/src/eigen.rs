@@ -17,7 +17,7 @@ use num_complex::Complex64;
 
 use crate::error::SolveError;
 use crate::newton::SparseStructure;
-use crate::system::System;
+use crate::system::{Inputs, System};
 
 /// Sparsity structure shared by every pencil of one system: the patterns of A and B, their
 /// union and its symbolic LU (for the shifted matrices A + σB), computed once.
@@ -68,12 +68,16 @@ pub struct Pencil {
 }
 
 impl Pencil {
-    /// Linearise a system about a steady state `x` (xdot = 0) at load factor `load`.
-    pub fn at_steady_state(system: &System, x: &[f64], load: f64) -> Result<Self, SolveError> {
+    /// Linearise a system about a steady state `x` (xdot = 0) at `inputs`.
+    pub fn at_steady_state(
+        system: &System,
+        x: &[f64],
+        inputs: &Inputs,
+    ) -> Result<Self, SolveError> {
         Self::with_structure(
             system,
             x,
-            load,
+            inputs,
             std::sync::Arc::new(PencilStructure::new(system)?),
         )
     }
@@ -82,12 +86,20 @@ impl Pencil {
     pub fn with_structure(
         system: &System,
         x: &[f64],
-        load: f64,
+        inputs: &Inputs,
         structure: std::sync::Arc<PencilStructure>,
     ) -> Result<Self, SolveError> {
+        if x.len() != system.len() {
+            return Err(SolveError::BadInput(format!(
+                "the state has {} entries, the system {}",
+                x.len(),
+                system.len()
+            )));
+        }
+        system.check_inputs(inputs)?;
         let zeros = vec![0.0; system.len()];
         let (mut av, mut bv) = (Vec::new(), Vec::new());
-        system.jacobians(x, &zeros, load, &mut av, &mut bv);
+        system.jacobians(x, &zeros, inputs, &mut av, &mut bv);
         let w = system.kinematic_row_unweights();
         for (v, &(r, _)) in av.iter_mut().zip(system.pattern_a()) {
             *v *= w[r];

@@ -15,7 +15,7 @@ use crate::error::SolveError;
 use crate::model::Model;
 use crate::modes;
 use crate::static_solve::{self, SteadyParams};
-use crate::system::{System, SystemOptions};
+use crate::system::{Inputs, System, SystemOptions};
 
 /// Settings of a stability sweep.
 #[derive(Debug, Clone, PartialEq)]
@@ -116,51 +116,67 @@ pub struct StabilityResult {
 /// A tracked mode: its eigenvalue history (speed, s) and its last eigenvector.
 type Track = (Vec<(f64, Complex64)>, Vec<Complex64>);
 
-/// Linearisation of a system at one speed: steady state (or undeformed state) and pencil.
+/// Linearisation of a system at one speed: steady state (or undeformed state) and pencil. Holds
+/// no continuation state: the caller passes the steady state to continue from.
 struct Linearizer<'a> {
-    system: System,
+    system: &'a System,
     params: &'a StabilityParams,
-    /// Last converged steady state (continuation).
-    last_x: Option<Vec<f64>>,
     structure: Arc<PencilStructure>,
     steady: crate::newton::SparseStructure,
 }
 
 impl Linearizer<'_> {
-    fn at(&mut self, speed: f64) -> Result<(Pencil, Vec<f64>), SolveError> {
-        self.system.set_speed(speed);
-        let x = if self.params.linear {
-            self.system.initial_state()
-        } else {
-            let guess = self.last_x.clone();
-            // Load stepping only from rest; from the previous speed's state the full load is one
-            // step (halving stays available if it fails).
-            let mut sp = self.params.steady;
-            if guess.is_some() {
-                sp.max_halvings += sp.load_steps.max(1).ilog2() as usize + 1;
-                sp.load_steps = 1;
-            }
-            let sol =
-                match static_solve::solve_with(&self.system, &self.steady, &sp, guess.as_deref()) {
-                    Ok(sol) => sol,
-                    // Continuation failed (e.g. a fold between the speeds): start again from rest
-                    // with the full load stepping; report the first error if that fails too.
-                    Err(e) if guess.is_some() => static_solve::solve_with(
-                        &self.system,
-                        &self.steady,
-                        &self.params.steady,
-                        None,
-                    )
-                    .map_err(|_| e)?,
-                    Err(e) => return Err(e),
-                };
-            self.last_x = Some(sol.x.clone());
-            sol.x
+    /// The inputs at flight speed `speed`.
+    fn inputs(&self, speed: f64) -> Inputs {
+        self.system.operating_point().at_speed(speed)
+    }
+
+    /// The state to linearise about at `speed`: the undeformed state for a linear analysis,
+    /// else the nonlinear steady state, continued from `guess` (the steady state at a nearby
+    /// speed) if given.
+    fn state(&self, speed: f64, guess: Option<&[f64]>) -> Result<Vec<f64>, SolveError> {
+        let inputs = self.inputs(speed);
+        if self.params.linear {
+            return Ok(self.system.initial_state_at(&inputs));
+        }
+        // Load stepping only from rest; from the previous speed's state the full load is one
+        // step (halving stays available if it fails).
+        let mut sp = self.params.steady;
+        if guess.is_some() {
+            sp.max_halvings += sp.load_steps.max(1).ilog2() as usize + 1;
+            sp.load_steps = 1;
+        }
+        let solve = |sp: &SteadyParams, guess| {
+            static_solve::solve_with(self.system, &self.steady, &inputs, sp, guess)
         };
-        Ok((
-            Pencil::with_structure(&self.system, &x, 1.0, self.structure.clone())?,
-            x,
-        ))
+        match solve(&sp, guess) {
+            Ok(sol) => Ok(sol.x),
+            // Continuation failed (e.g. a fold between the speeds): start again from rest
+            // with the full load stepping; report the first error if that fails too.
+            Err(e) if guess.is_some() => solve(&self.params.steady, None)
+                .map(|sol| sol.x)
+                .map_err(|_| e),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// The pencil about state `x` at `speed`.
+    fn pencil(&self, speed: f64, x: &[f64]) -> Result<Pencil, SolveError> {
+        Pencil::with_structure(self.system, x, &self.inputs(speed), self.structure.clone())
+    }
+
+    /// Steady state and pencil at `speed`, continuing from `*guess`, which becomes the new
+    /// steady state (for a nonlinear analysis) once it is found.
+    fn at(
+        &self,
+        speed: f64,
+        guess: &mut Option<Vec<f64>>,
+    ) -> Result<(Pencil, Vec<f64>), SolveError> {
+        let x = self.state(speed, guess.as_deref())?;
+        if !self.params.linear {
+            *guess = Some(x.clone());
+        }
+        Ok((self.pencil(speed, &x)?, x))
     }
 
     /// Largest nodal and largest element-centre displacement of a state.
@@ -169,7 +185,7 @@ impl Linearizer<'_> {
             us.max_by(|a, b| a.norm().total_cmp(&b.norm()))
                 .map_or([0.0; 3], |u| [u[0], u[1], u[2]])
         };
-        let s = &self.system;
+        let s = self.system;
         (
             largest(&mut (0..s.n_nodes()).map(|j| s.node_state(x, j).u)),
             largest(&mut (0..s.n_elements()).map(|e| s.element_state(x, e).u)),
@@ -270,28 +286,29 @@ pub fn sweep_with_progress(
     }
     let structure = Arc::new(PencilStructure::new(&system)?);
     let steady = static_solve::structure(&system)?;
-    let mut lin = Linearizer {
-        system: system.clone(),
+    let lin = Linearizer {
+        system: &system,
         params,
-        last_x: None,
         structure,
         steady,
     };
+    // The steady state the next speed continues from (none for a linear analysis).
+    let mut last_x: Option<Vec<f64>> = None;
     // Structural modes about the state at the first speed (the undeformed state for a linear
     // analysis): these are the modes that are tracked.
     let first = *params
         .speeds
         .first()
         .ok_or_else(|| SolveError::BadInput("no speeds to sweep".into()))?;
-    let (_, x_first) = lin.at(first)?;
-    let mut vac = vac;
-    vac.set_speed(first);
-    let vac_modes = modes::modes(&vac, &x_first[..vac.len()], params.modes)?;
-    let embed = |v: &[Complex64]| {
-        let mut out = vec![Complex64::new(0.0, 0.0); system.len()];
-        out[..v.len()].copy_from_slice(v); // element and node blocks come first in both layouts
-        out
-    };
+    let (_, x_first) = lin.at(first, &mut last_x)?;
+    let vac_modes = modes::modes_at(
+        &vac,
+        &vac.operating_point().at_speed(first),
+        &vac.layout().embed(system.layout(), &x_first),
+        params.modes,
+    )?;
+    // In-vacuo eigenvectors in the layout with airloads: inflow states start at zero.
+    let embed = |v: &[Complex64]| system.layout().embed(vac.layout(), v);
     let mut result = StabilityResult {
         vacuum_modes: vac_modes
             .iter()
@@ -313,16 +330,16 @@ pub fn sweep_with_progress(
     let mut last_real: Option<(f64, (f64, Vec<Complex64>))> = None;
     for (done, &u) in params.speeds.iter().enumerate() {
         progress(done, params.speeds.len());
-        let step = lin.at(u).and_then(|(pencil, x)| {
+        let step = lin.at(u, &mut last_x).and_then(|(pencil, x)| {
             let mut vals = Vec::with_capacity(tracks.len());
             let mut vecs = Vec::with_capacity(tracks.len());
             for (hist, vec) in &tracks {
                 let guess = predict(hist, u);
-                let p = continue_mode(&lin.system, &pencil, guess, vec)?;
+                let p = continue_mode(lin.system, &pencil, guess, vec)?;
                 vals.push(p.value);
                 vecs.push(p.vector);
             }
-            resolve_collisions(&lin.system, &pencil, &tracks, &mut vals, &mut vecs)?;
+            resolve_collisions(lin.system, &pencil, &tracks, &mut vals, &mut vecs)?;
             Ok((
                 vals,
                 vecs,
@@ -341,7 +358,8 @@ pub fn sweep_with_progress(
                         let oscillatory = a.im > 1e-6 * a.norm() && b.im > 1e-6 * b.norm();
                         if (a.re < 0.0) != (b.re < 0.0) && !neutral && oscillatory {
                             let refined = refine_flutter(
-                                &mut lin,
+                                &lin,
+                                last_x.clone(),
                                 (prev.speed, u),
                                 &tracks[k].1,
                                 (*a, *b),
@@ -364,7 +382,8 @@ pub fn sweep_with_progress(
                     let (u0, r0, r1) = (*u0, *r0, *r1);
                     if (r0 < 0.0) != (r1 < 0.0) {
                         let refined = refine_divergence(
-                            &mut lin,
+                            &lin,
+                            last_x.clone(),
                             (u0, u),
                             (r0, r1),
                             v0,
@@ -459,21 +478,17 @@ fn predict(hist: &[(f64, Complex64)], u: f64) -> Complex64 {
 }
 
 /// Safeguarded regula falsi on a speed bracket `[ua, ub]` across which `g` changes sign.
-/// `eval(lin, u, t)` returns g at speed u, where t is u's fraction of the current bracket (for
-/// interpolating guesses); it may keep its own continuation state. Returns the speed
-/// interpolated to g = 0 in the final bracket and the bracket (ua, ub). The steady-state
-/// continuation of `lin` is restored afterwards on every path.
+/// `eval(u, t)` returns g at speed u, where t is u's fraction of the current bracket (for
+/// interpolating guesses). Returns the speed interpolated to g = 0 in the final bracket and the
+/// bracket (ua, ub).
 fn refine_bracket(
-    lin: &mut Linearizer<'_>,
     bracket: (f64, f64),
     values: (f64, f64),
     tol: f64,
-    mut eval: impl FnMut(&mut Linearizer<'_>, f64, f64) -> Option<f64>,
+    mut eval: impl FnMut(f64, f64) -> Option<f64>,
 ) -> Option<(f64, f64, f64)> {
-    let saved = lin.last_x.clone();
     let (mut ua, mut ub) = bracket;
     let (mut ga, mut gb) = values;
-    let mut outcome = Some(());
     for _ in 0..60 {
         if (ub - ua).abs() <= tol {
             break;
@@ -482,18 +497,13 @@ fn refine_bracket(
         if !um.is_finite() || um <= ua + 0.1 * (ub - ua) || um >= ub - 0.1 * (ub - ua) {
             um = 0.5 * (ua + ub);
         }
-        let Some(g) = eval(lin, um, (um - ua) / (ub - ua)) else {
-            outcome = None;
-            break;
-        };
+        let g = eval(um, (um - ua) / (ub - ua))?;
         if (g < 0.0) == (ga < 0.0) {
             (ua, ga) = (um, g);
         } else {
             (ub, gb) = (um, g);
         }
     }
-    lin.last_x = saved;
-    outcome?;
     let u0 = if gb != ga {
         ua - ga * (ub - ua) / (gb - ga)
     } else {
@@ -503,18 +513,21 @@ fn refine_bracket(
 }
 
 /// Refine a flutter crossing of the tracked mode whose eigenvalues at the bracket ends are
-/// `sa`, `sb`: returns the speed where Re s = 0 and the eigenvalue there.
+/// `sa`, `sb`: returns the speed where Re s = 0 and the eigenvalue there. The steady states
+/// continue from `start` (the sweep's latest).
 fn refine_flutter(
-    lin: &mut Linearizer<'_>,
+    lin: &Linearizer<'_>,
+    start: Option<Vec<f64>>,
     bracket: (f64, f64),
     vector: &[Complex64],
     (mut sa, mut sb): (Complex64, Complex64),
     tol: f64,
 ) -> Option<(f64, Complex64)> {
     let mut vec = vector.to_vec();
-    let (u0, ua, ub) = refine_bracket(lin, bracket, (sa.re, sb.re), tol, |lin, u, t| {
-        let (pencil, _) = lin.at(u).ok()?;
-        let p = continue_mode(&lin.system, &pencil, sa + (sb - sa) * t, &vec).ok()?;
+    let mut guess = start;
+    let (u0, ua, ub) = refine_bracket(bracket, (sa.re, sb.re), tol, |u, t| {
+        let (pencil, _) = lin.at(u, &mut guess).ok()?;
+        let p = continue_mode(lin.system, &pencil, sa + (sb - sa) * t, &vec).ok()?;
         vec = p.vector;
         if (p.value.re < 0.0) == (sa.re < 0.0) {
             sa = p.value;
@@ -526,17 +539,20 @@ fn refine_flutter(
     Some((u0, sa + (sb - sa) * ((u0 - ua) / (ub - ua))))
 }
 
-/// Refine a divergence crossing: the speed where the real root nearest zero passes zero.
+/// Refine a divergence crossing: the speed where the real root nearest zero passes zero. The
+/// steady states continue from `start` (the sweep's latest).
 fn refine_divergence(
-    lin: &mut Linearizer<'_>,
+    lin: &Linearizer<'_>,
+    start: Option<Vec<f64>>,
     bracket: (f64, f64),
     roots: (f64, f64),
-    start: &[Complex64],
+    eigenvector: &[Complex64],
     tol: f64,
 ) -> Option<f64> {
-    let mut prev = (roots.0, start.to_vec());
-    let (u0, _, _) = refine_bracket(lin, bracket, roots, tol, |lin, u, _| {
-        let (pencil, _) = lin.at(u).ok()?;
+    let mut prev = (roots.0, eigenvector.to_vec());
+    let mut guess = start;
+    let (u0, _, _) = refine_bracket(bracket, roots, tol, |u, _| {
+        let (pencil, _) = lin.at(u, &mut guess).ok()?;
         prev = real_root_near_zero(&pencil, Some(&prev))?;
         Some(prev.0)
     })?;

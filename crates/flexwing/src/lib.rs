@@ -15,14 +15,12 @@
 //!   valid for any rotation angle.
 //! - The library never prints and never touches files except `deck::load_file`.
 
-pub mod airloads;
-pub mod atmosphere;
+pub mod aero;
+pub mod beam;
 pub mod deck;
-pub mod element;
 pub mod error;
 pub mod flutter;
 pub mod model;
-pub mod peters;
 pub mod presets;
 pub mod rotation;
 pub mod scalar;
@@ -36,5 +34,7 @@ pub mod static_solve;
 pub mod study;
 pub mod transient;
 
+pub use aero::{airloads, atmosphere, peters};
+pub use beam::element;
 pub use error::SolveError;
 pub use model::Model;

@@ -275,6 +275,16 @@ impl Model {
         }
     }
 
+    /// The model's flight condition: the motion of frame a, the air density and gravity.
+    pub fn flight_condition(&self) -> crate::system::FlightCondition {
+        crate::system::FlightCondition {
+            velocity: self.frame.velocity,
+            angular_velocity: self.frame.angular_velocity,
+            air_density: self.air_density,
+            gravity: self.gravity,
+        }
+    }
+
     /// True if any element carries an airfoil.
     pub fn has_aerodynamics(&self) -> bool {
         self.elements.iter().any(|e| e.aero.is_some())

@@ -6,7 +6,7 @@ use num_complex::Complex64;
 
 use crate::eigen::{eigen_near, Eigenpair, Pencil};
 use crate::error::SolveError;
-use crate::system::System;
+use crate::system::{Inputs, System};
 
 /// Dominant character of a beam mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -66,13 +66,24 @@ pub struct Mode {
     pub vector: Vec<Complex64>,
 }
 
-/// Modes of a system about the scaled steady state `x` (at load factor 1), lowest `count`
+/// Modes of a system about the scaled steady state `x` at its own operating point
+/// ([`System::operating_point`]): see [`modes_at`].
+pub fn modes(system: &System, x: &[f64], count: usize) -> Result<Vec<Mode>, SolveError> {
+    modes_at(system, system.operating_point(), x, count)
+}
+
+/// Modes of a system about the scaled steady state `x` at `inputs`, lowest `count`
 /// oscillatory modes (Im s > 0), sorted by frequency.
 ///
 /// With airloads, the real aerodynamic lag roots of the inflow states crowd the origin; the
 /// number of roots requested grows until `count` oscillatory ones are among them.
-pub fn modes(system: &System, x: &[f64], count: usize) -> Result<Vec<Mode>, SolveError> {
-    let pencil = Pencil::at_steady_state(system, x, 1.0)?;
+pub fn modes_at(
+    system: &System,
+    inputs: &Inputs,
+    x: &[f64],
+    count: usize,
+) -> Result<Vec<Mode>, SolveError> {
+    let pencil = Pencil::at_steady_state(system, x, inputs)?;
     let most = system.len().saturating_sub(2);
     let mut wanted = (2 * count + 6).min(most);
     loop {
@@ -118,17 +129,13 @@ pub(crate) fn phase_making_real(big: Complex64) -> Complex64 {
 }
 
 fn describe(system: &System, p: Eigenpair) -> Mode {
-    let n = system.n_nodes();
+    let layout = system.layout();
     let ne = system.n_elements();
     // Rotate the eigenvector so that its largest node entry is real.
-    let node_entries: Vec<[Complex64; 6]> = (0..n)
-        .map(|j| {
-            let o = 18 * ne + 6 * j;
-            if system.is_clamped(j) {
-                [Complex64::new(0.0, 0.0); 6]
-            } else {
-                std::array::from_fn(|k| p.vector[o + k])
-            }
+    let node_entries: Vec<[Complex64; 6]> = (0..system.n_nodes())
+        .map(|j| match layout.node(j).displacement() {
+            Some(o) => std::array::from_fn(|k| p.vector[o + k]),
+            None => [Complex64::new(0.0, 0.0); 6],
         })
         .collect();
     let big = largest_entry(node_entries.iter().flatten().copied());
@@ -145,19 +152,14 @@ fn describe(system: &System, p: Eigenpair) -> Mode {
     // Participation: element displacements/rotations in the element's own frame b.
     let mut part = [0.0; 4];
     for e in 0..ne {
-        let st = |k: usize| {
-            Vector3::new(
-                p.vector[18 * e + k],
-                p.vector[18 * e + k + 1],
-                p.vector[18 * e + k + 2],
-            )
-        };
+        let st = |o: usize| Vector3::new(p.vector[o], p.vector[o + 1], p.vector[o + 2]);
+        let block = layout.element(e);
         let cba = system
             .element_frame(e)
             .transpose()
             .map(|v| Complex64::new(v, 0.0));
-        let u = cba * st(0);
-        let th = cba * st(3);
+        let u = cba * st(block.u());
+        let th = cba * st(block.theta());
         let r2 = system.element_gyration_radius_sq(e);
         part[0] += u[2].norm_sqr();
         part[1] += u[1].norm_sqr();
@@ -188,13 +190,11 @@ fn describe(system: &System, p: Eigenpair) -> Mode {
 /// Modal assurance criterion |a^H b|^2 / (|a|^2 |b|^2) on the element displacements and rotations.
 pub fn mac(system: &System, a: &[Complex64], b: &[Complex64]) -> f64 {
     let (mut ab, mut aa, mut bb) = (Complex64::new(0.0, 0.0), 0.0, 0.0);
-    for e in 0..system.n_elements() {
-        for k in 0..6 {
-            let (x, y) = (a[18 * e + k], b[18 * e + k]);
-            ab += x.conj() * y;
-            aa += x.norm_sqr();
-            bb += y.norm_sqr();
-        }
+    for i in system.layout().element_motion_indices() {
+        let (x, y) = (a[i], b[i]);
+        ab += x.conj() * y;
+        aa += x.norm_sqr();
+        bb += y.norm_sqr();
     }
     if aa == 0.0 || bb == 0.0 {
         return 0.0;

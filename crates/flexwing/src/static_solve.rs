@@ -3,7 +3,7 @@
 
 use crate::error::SolveError;
 use crate::newton::{self, NewtonParams, Problem, SparseStructure};
-use crate::system::System;
+use crate::system::{Inputs, System};
 
 /// Steady-state solver settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -40,18 +40,18 @@ pub struct SteadySolution {
     pub last_history: Vec<f64>,
 }
 
-/// The steady problem R(x, 0; lambda) = 0 of a system at a load factor.
+/// The steady problem R(x, 0, inputs) = 0 of a system.
 pub struct SteadyProblem<'a> {
     pub system: &'a System,
-    pub load: f64,
+    pub inputs: Inputs,
     zeros: Vec<f64>,
 }
 
 impl<'a> SteadyProblem<'a> {
-    pub fn new(system: &'a System, load: f64) -> Self {
+    pub fn new(system: &'a System, inputs: Inputs) -> Self {
         Self {
             system,
-            load,
+            inputs,
             zeros: vec![0.0; system.len()],
         }
     }
@@ -65,10 +65,10 @@ impl Problem for SteadyProblem<'_> {
         self.system.pattern_a()
     }
     fn residual(&self, x: &[f64], r: &mut [f64]) {
-        self.system.residual(x, &self.zeros, self.load, r)
+        self.system.residual(x, &self.zeros, &self.inputs, r)
     }
     fn jacobian(&self, x: &[f64], values: &mut Vec<f64>) {
-        self.system.jacobian_a(x, &self.zeros, self.load, values)
+        self.system.jacobian_a(x, &self.zeros, &self.inputs, values)
     }
     fn max_step_fraction(&self, _x: &[f64], dx: &[f64]) -> f64 {
         // Trust region on the rotation parameters: at most MAX_ROTATION_STEP per iteration
@@ -95,26 +95,49 @@ pub fn structure(system: &System) -> Result<SparseStructure, SolveError> {
     SparseStructure::new(system.len(), system.pattern_a())
 }
 
-/// Solve the steady state from `x0` (or the system's initial guess).
+/// Solve the steady state at the model's own operating point ([`System::operating_point`]) from
+/// `x0` (or the system's initial guess).
 pub fn solve(
     system: &System,
     params: &SteadyParams,
     x0: Option<&[f64]>,
 ) -> Result<SteadySolution, SolveError> {
-    let st = structure(system)?;
-    solve_with(system, &st, params, x0)
+    solve_at(system, system.operating_point(), params, x0)
 }
 
-/// Same as [`solve`], reusing a symbolic analysis.
-pub fn solve_with(
+/// Solve the steady state at `inputs` (whose load factor is the end of the load stepping, 1
+/// for the full load) from `x0` (or the system's initial guess).
+pub fn solve_at(
     system: &System,
-    st: &SparseStructure,
+    inputs: &Inputs,
     params: &SteadyParams,
     x0: Option<&[f64]>,
 ) -> Result<SteadySolution, SolveError> {
+    let st = structure(system)?;
+    solve_with(system, &st, inputs, params, x0)
+}
+
+/// Same as [`solve_at`], reusing a symbolic analysis.
+pub fn solve_with(
+    system: &System,
+    st: &SparseStructure,
+    inputs: &Inputs,
+    params: &SteadyParams,
+    x0: Option<&[f64]>,
+) -> Result<SteadySolution, SolveError> {
+    system.check_inputs(inputs)?;
+    if x0.is_some_and(|x| x.len() != system.len()) {
+        return Err(SolveError::BadInput(format!(
+            "the initial state has {} entries, the system {}",
+            x0.map_or(0, <[f64]>::len),
+            system.len()
+        )));
+    }
+    let full = inputs.load_factor;
+    let at = |lambda: f64| inputs.at_load(full * lambda);
     let mut x = x0
         .map(<[f64]>::to_vec)
-        .unwrap_or_else(|| system.initial_state());
+        .unwrap_or_else(|| system.initial_state_at(inputs));
     let steps = params.load_steps.max(1);
     let mut step = 1.0 / steps as f64;
     let min_step = step / 2f64.powi(params.max_halvings as i32);
@@ -126,7 +149,7 @@ pub fn solve_with(
         let target = (lambda + step).min(1.0);
         let mut trial = x.clone();
         match newton::solve(
-            &SteadyProblem::new(system, target),
+            &SteadyProblem::new(system, at(target)),
             st,
             &mut trial,
             &params.newton,
@@ -151,7 +174,7 @@ pub fn solve_with(
                 step *= 0.5;
                 if step < min_step {
                     let mut r = vec![0.0; system.len()];
-                    SteadyProblem::new(system, target).residual(&trial, &mut r);
+                    SteadyProblem::new(system, at(target)).residual(&trial, &mut r);
                     let norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     return Err(match e {
                         SolveError::SingularJacobian { detail } => SolveError::SingularJacobian {
@@ -169,7 +192,7 @@ pub fn solve_with(
         }
     }
     let mut r = vec![0.0; system.len()];
-    SteadyProblem::new(system, 1.0).residual(&x, &mut r);
+    SteadyProblem::new(system, at(1.0)).residual(&x, &mut r);
     let residual_norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     Ok(SteadySolution {
         x,

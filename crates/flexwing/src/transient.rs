@@ -16,7 +16,7 @@ use num_complex::Complex64;
 
 use crate::error::SolveError;
 use crate::newton::{self, NewtonParams, Problem, SparseStructure};
-use crate::system::System;
+use crate::system::{Inputs, System};
 
 /// Settings of a time march.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,10 +98,10 @@ pub fn release_along(
         )));
     }
     // Turn the phase so that the largest element-centre displacement entry is real.
-    let big = crate::modes::largest_entry(
-        (0..system.n_elements())
-            .flat_map(|e| (0..3).map(move |k| vector[crate::element::NX * e + k])),
-    );
+    let big = crate::modes::largest_entry((0..system.n_elements()).flat_map(|e| {
+        let u = system.layout().element(e).u();
+        (u..u + 3).map(|i| vector[i])
+    }));
     let phase = crate::modes::phase_making_real(big);
     let re: Vec<f64> = vector.iter().map(|v| (v * phase).re).collect();
     let largest = (0..system.n_elements())
@@ -131,7 +131,8 @@ struct StepProblem<'a> {
     bx: Vec<f64>,
     cx: Vec<f64>,
     dx: Vec<f64>,
-    load: f64,
+    /// Inputs at the time where the residual is enforced.
+    inputs: Inputs,
     /// Union pattern: A's entries, then B's.
     pattern: &'a [(usize, usize)],
     n_a: usize,
@@ -158,13 +159,14 @@ impl Problem for StepProblem<'_> {
     }
     fn residual(&self, y: &[f64], r: &mut [f64]) {
         let (x, xdot) = self.state_and_rates(y);
-        self.system.residual(&x, &xdot, self.load, r);
+        self.system.residual(&x, &xdot, &self.inputs, r);
     }
     fn jacobian(&self, y: &[f64], values: &mut Vec<f64>) {
         // dR/dy = A diag(ax) + B diag(cx), column by column.
         let (x, xdot) = self.state_and_rates(y);
         let (mut a, mut b) = (Vec::new(), Vec::new());
-        self.system.jacobians(&x, &xdot, self.load, &mut a, &mut b);
+        self.system
+            .jacobians(&x, &xdot, &self.inputs, &mut a, &mut b);
         values.clear();
         values.extend(
             a.iter()
@@ -196,16 +198,27 @@ fn check_step(dt: f64, scheme: Scheme) -> Result<(), SolveError> {
     Ok(())
 }
 
-/// A time-marching solver for one system: the step's symbolic analysis is done once.
-pub struct Transient<'a> {
-    system: &'a System,
+/// A time-marching solver for one system: the step's symbolic analysis is done once. Owns its
+/// copy of the system (cheap: the components are shared).
+#[derive(Debug, Clone)]
+pub struct Transient {
+    system: System,
+    /// Inputs of the march; their time is the start time, advanced step by step.
+    inputs: Inputs,
     differential: Vec<bool>,
     pattern: Vec<(usize, usize)>,
     structure: SparseStructure,
 }
 
-impl<'a> Transient<'a> {
-    pub fn new(system: &'a System) -> Result<Self, SolveError> {
+impl Transient {
+    /// March a system at its own operating point ([`System::operating_point`]).
+    pub fn new(system: &System) -> Result<Self, SolveError> {
+        Self::at(system, system.operating_point())
+    }
+
+    /// March a system at `inputs` (from their time on).
+    pub fn at(system: &System, inputs: &Inputs) -> Result<Self, SolveError> {
+        system.check_inputs(inputs)?;
         let pattern: Vec<(usize, usize)> = system
             .pattern_a()
             .iter()
@@ -214,7 +227,8 @@ impl<'a> Transient<'a> {
             .collect();
         let structure = SparseStructure::new(system.len(), &pattern)?;
         Ok(Self {
-            system,
+            system: system.clone(),
+            inputs: inputs.clone(),
             differential: differential_unknowns(system),
             pattern,
             structure,
@@ -230,9 +244,10 @@ impl<'a> Transient<'a> {
     /// values, algebraic ones their values where the scheme enforces the residual. `previous` (the
     /// state one step earlier, if known) gives the Newton guess q_{n+1} = 2 q_n − q_{n−1}, and is
     /// what BDF2 needs (without it, the step is backward Euler); BDF2 assumes the previous step
-    /// had the same `dt`.
+    /// had the same `dt`. `time` is the time at the start of the step.
     pub fn step(
         &self,
+        time: f64,
         state: &mut [f64],
         previous: Option<&[f64]>,
         dt: f64,
@@ -270,13 +285,21 @@ impl<'a> Transient<'a> {
                 }
             }
         }
+        // Where the residual is enforced: t_n + θΔt, or t_{n+1} for BDF2.
+        let at = match scheme {
+            Scheme::Theta(theta) => time + theta * dt,
+            Scheme::Bdf2 => time + dt,
+        };
         let problem = StepProblem {
-            system: self.system,
+            system: &self.system,
             ax,
             bx,
             cx,
             dx,
-            load: 1.0,
+            inputs: Inputs {
+                time: at,
+                ..self.inputs.clone()
+            },
             n_a: self.system.pattern_a().len(),
             pattern: &self.pattern,
         };
@@ -294,7 +317,8 @@ impl<'a> Transient<'a> {
         Ok(report)
     }
 
-    /// March `params.steps` steps from the consistent state `x0`, calling `observe(t, state)` at
+    /// March `params.steps` steps from the consistent state `x0`, calling `observe(t, state)`
+    /// (t: time since the start of the march) at
     /// t = 0 and after every step. A failed step ends the march; it is reported, never hidden,
     /// and the states observed before it stand.
     ///
@@ -325,6 +349,7 @@ impl<'a> Transient<'a> {
         for k in 0..params.steps {
             let before = state.clone();
             match self.step(
+                self.inputs.time + k as f64 * params.dt,
                 &mut state,
                 previous.as_deref(),
                 params.dt,

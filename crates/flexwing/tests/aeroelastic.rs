@@ -73,10 +73,10 @@ fn plain_element_matches_the_prototype_flutter_values() {
 fn torsion_eigenvalue_at_20_m_s() {
     // theory.md §8: the linearised 8-element wing at 20 m/s has the torsion root -0.927 + 28.219i.
     let model = wing(&[]);
-    let mut sys = System::with_options(&model, &PLAIN).unwrap();
-    sys.set_speed(20.0);
-    let x = sys.initial_state();
-    let p = Pencil::at_steady_state(&sys, &x, 1.0).unwrap();
+    let sys = System::with_options(&model, &PLAIN).unwrap();
+    let at_20 = sys.operating_point().at_speed(20.0);
+    let x = sys.initial_state_at(&at_20);
+    let p = Pencil::at_steady_state(&sys, &x, &at_20).unwrap();
     let s = eigen_near(&p, Complex64::new(-1.0, 28.0), 1).unwrap()[0].value;
     assert!((s - Complex64::new(-0.927, 28.219)).norm() < 2e-3, "{s}");
 }
@@ -296,7 +296,7 @@ fn krylov_returns_only_true_eigenpairs_of_the_aeroelastic_pencil() {
         ..Default::default()
     };
     let x = static_solve::solve(&system, &steady, None).unwrap().x;
-    let pencil = Pencil::at_steady_state(&system, &x, 1.0).unwrap();
+    let pencil = Pencil::at_steady_state(&system, &x, system.operating_point()).unwrap();
     for count in [16, 32, 48] {
         let pairs = eigen_near(&pencil, Complex64::new(0.0, 0.0), count).unwrap();
         assert_eq!(pairs.len(), count);

@@ -4,6 +4,8 @@
 //! Peters airloads and inflow on the main member, dead and follower point and distributed
 //! loads, gravity, a lumped mass and a moving frame.
 
+mod common;
+
 use flexwing::model::{
     Airfoil, DistributedLoad, Element, FrameMotion, LumpedMass, Member, Model, Node, PointLoad,
     SuctionUpwash, Support,
@@ -12,7 +14,6 @@ use flexwing::rotation::{c_matrix, from_axis_angle};
 use flexwing::section::{Inertia, Section, Stiffness};
 use flexwing::system::System;
 use nalgebra::{Matrix3, Matrix6, Vector3};
-use num_complex::Complex64;
 
 struct Rng(u64);
 impl Rng {
@@ -208,58 +209,12 @@ fn check(seed: u64, rotation_scale: f64) {
             };
         xd[i] = rng.uniform();
     }
-    let (mut av, mut bv) = (Vec::new(), Vec::new());
-    let load = 0.7;
-    sys.jacobians(&x, &xd, load, &mut av, &mut bv);
-    let dense = |pat: &[(usize, usize)], vals: &[f64]| {
-        let mut m = vec![0.0; n * n];
-        for (&(r, c), v) in pat.iter().zip(vals) {
-            m[r * n + c] += v;
-        }
-        m
-    };
-    let a = dense(sys.pattern_a(), &av);
-    let b = dense(sys.pattern_b(), &bv);
-    let h = 1e-30;
-    let xc: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v, 0.0)).collect();
-    let xdc: Vec<Complex64> = xd.iter().map(|&v| Complex64::new(v, 0.0)).collect();
-    let mut r = vec![Complex64::new(0.0, 0.0); n];
-    let (mut max_a, mut err_a, mut max_b, mut err_b) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    for j in 0..n {
-        let mut xj = xc.clone();
-        xj[j].im = h;
-        sys.residual_generic(&xj, &xdc, load, &mut r);
-        for i in 0..n {
-            let cs = r[i].im / h;
-            max_a = max_a.max(cs.abs());
-            err_a = err_a.max((cs - a[i * n + j]).abs());
-        }
-        let mut xdj = xdc.clone();
-        xdj[j].im = h;
-        sys.residual_generic(&xc, &xdj, load, &mut r);
-        for i in 0..n {
-            let cs = r[i].im / h;
-            max_b = max_b.max(cs.abs());
-            err_b = err_b.max((cs - b[i * n + j]).abs());
-        }
-    }
-    assert!(
-        err_a / max_a < 1e-8,
-        "dR/dx: relative error {:e}",
-        err_a / max_a
-    );
-    assert!(
-        err_b / max_b < 1e-8,
-        "dR/dxdot: relative error {:e}",
-        err_b / max_b
-    );
+    let inputs = sys.operating_point().at_load(0.7);
+    let (rel_a, rel_b) = common::jacobian_errors(&sys, &inputs, &x, &xd);
+    assert!(rel_a < 1e-8, "dR/dx: relative error {:e}", rel_a);
+    assert!(rel_b < 1e-8, "dR/dxdot: relative error {:e}", rel_b);
     // Tighter than required: the analytic and complex-step derivatives agree to round-off.
-    assert!(
-        err_a / max_a < 1e-12 && err_b / max_b < 1e-12,
-        "{:e} {:e}",
-        err_a / max_a,
-        err_b / max_b
-    );
+    assert!(rel_a < 1e-12 && rel_b < 1e-12, "{:e} {:e}", rel_a, rel_b);
 }
 
 #[test]

@@ -79,7 +79,7 @@ fn release_with(
     let x0 = static_solve::solve(&system, &SteadyParams::default(), None)
         .unwrap()
         .x;
-    let pencil = Pencil::at_steady_state(&system, &x0, 1.0).unwrap();
+    let pencil = Pencil::at_steady_state(&system, &x0, system.operating_point()).unwrap();
     let pair = eigen_near(&pencil, guess, 1).unwrap().remove(0);
     let march = Transient::new(&system).unwrap();
     let diff = march.differential();

@@ -7,7 +7,7 @@ use super::FieldError;
 
 /// Largest number of Peters inflow states accepted per element (the inflow matrix A of
 /// theory.md §5.3 is already badly conditioned at N = 6, and its coefficients grow factorially).
-const MAX_INFLOW_STATES: usize = 20;
+use crate::aero::peters::MAX_INFLOW_STATES;
 
 /// Validate everything that [`super::mesh`] does not check while building the model.
 pub(crate) fn settings(deck: &Deck) -> Result<(), FieldError> {

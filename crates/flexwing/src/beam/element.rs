@@ -64,10 +64,8 @@ pub struct ElementConstants {
     pub length: f64,
     /// Undeformed frame C^ab.
     pub c_ab: Matrix3<f64>,
-    /// v_e = v_a + omega_a~ r_e: velocity of frame a at the undeformed midpoint (a) [m/s].
-    pub v_e: Vector3<f64>,
-    /// omega_a (a) [rad/s].
-    pub omega: Vector3<f64>,
+    /// Undeformed midpoint r_e (a) [m], where the frame velocity v_a + ω_a × r_e is taken.
+    pub midpoint: Vector3<f64>,
     /// Flexibility blocks S11, S12, S21, S22 (eq. 2.1).
     pub s: [Matrix3<f64>; 4],
     /// Inverse-mass blocks M11, M12, M21, M22 (script M of §2.3), including smeared lumped masses.
@@ -84,13 +82,37 @@ pub struct ElementConstants {
     pub follower_moment: Vector3<f64>,
 }
 
-/// Loads that scale with the load factor of a continuation.
+/// The inputs an element sees: the load factor of a continuation, gravity and the motion of
+/// frame a (theory.md §1.4, §2.5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoadState {
     /// Load factor lambda multiplying every applied load, gravity and the airloads (1 = full load).
     pub factor: f64,
     /// Gravity vector g_a [m/s^2].
     pub gravity: Vector3<f64>,
+    /// Velocity v_a of the origin of frame a (a) [m/s].
+    pub frame_velocity: Vector3<f64>,
+    /// Angular velocity ω_a of frame a (a) [rad/s].
+    pub frame_angular_velocity: Vector3<f64>,
+}
+
+impl LoadState {
+    /// The element inputs of the system inputs.
+    pub fn of(inputs: &crate::system::Inputs) -> Self {
+        Self {
+            factor: inputs.load_factor,
+            gravity: inputs.flight.gravity,
+            frame_velocity: inputs.flight.velocity,
+            frame_angular_velocity: inputs.flight.angular_velocity,
+        }
+    }
+}
+
+impl ElementConstants {
+    /// v_e = v_a + ω_a × r_e: velocity of frame a at the undeformed midpoint (a) [m/s].
+    pub fn frame_velocity(&self, load: &LoadState) -> Vector3<f64> {
+        load.frame_velocity + load.frame_angular_velocity.cross(&self.midpoint)
+    }
 }
 
 #[inline]
@@ -146,8 +168,8 @@ pub fn residual<T: Scalar>(
     let vel = m11 * p + m12 * h;
     let omg = m21 * p + m22 * h;
     let w = qm * cdot; // angular velocity of B relative to a, in a
-    let om: Vector3<T> = vec3(&k.omega);
-    let ve: Vector3<T> = vec3(&k.v_e);
+    let om: Vector3<T> = vec3(&load.frame_angular_velocity);
+    let ve: Vector3<T> = vec3(&k.frame_velocity(load));
     let e1 = Vector3::new(T::one(), T::zero(), T::zero());
     // Tdot y = C^T (w × (C^ab y)), from eq. (1.4).
     let tdot = |y: &Vector3<T>| cm.transpose() * w.cross(&(cab * y));
@@ -227,7 +249,7 @@ pub fn jacobians(
     let kappa = s21 * f + s22 * m;
     let vel = m11 * p + m12 * h;
     let w = qm * cdot;
-    let om = k.omega;
+    let om = load.frame_angular_velocity;
     let omt = skew(&om);
     let e1 = Vector3::x();
     let lam = load.factor;
@@ -390,8 +412,7 @@ mod tests {
         ElementConstants {
             length: 0.7,
             c_ab: rot,
-            v_e: rng.vec3(3.0),
-            omega: rng.vec3(0.8),
+            midpoint: rng.vec3(2.0),
             s: [blk(&s, 0, 0), blk(&s, 0, 3), blk(&s, 3, 0), blk(&s, 3, 3)],
             minv: [
                 blk(&mi, 0, 0),
@@ -441,6 +462,8 @@ mod tests {
         let load = LoadState {
             factor: 0.8,
             gravity: Vector3::new(0.3, -1.0, -9.8),
+            frame_velocity: rng.vec3(3.0),
+            frame_angular_velocity: rng.vec3(0.8),
         };
         let mut x = vec![0.0; NX];
         let mut xd = vec![0.0; NX];

@@ -28,8 +28,6 @@ pub struct AeroConstants {
     pub cd0: f64,
     /// Moment coefficient about the aerodynamic centre.
     pub cm0: f64,
-    /// Air density [kg/m^3].
-    pub density: f64,
     /// Leading-edge suction efficiency η: fraction of the thin-airfoil suction force kept in f2
     /// (1 = full suction, 0 = none).
     pub suction: f64,
@@ -59,6 +57,7 @@ fn v<T: Scalar>(x: &[T], i: usize) -> Vector3<T> {
 /// Section loads (f_B, m_B) per unit span from B-frame velocities, their rates and λ0 (eqs. 5.2-5.7).
 pub fn section_loads<T: Scalar>(
     a: &AeroConstants,
+    density: f64,
     vel: &Vector3<T>,
     omg: &Vector3<T>,
     veld: &Vector3<T>,
@@ -66,7 +65,7 @@ pub fn section_loads<T: Scalar>(
     lambda0: T,
 ) -> (Vector3<T>, Vector3<T>) {
     let (b, d) = (a.semichord, a.d);
-    let rho = T::of(a.density);
+    let rho = T::of(density);
     let pi = T::of(std::f64::consts::PI);
     let v2 = vel[1];
     let w = -vel[2] + omg[0] * T::of(a.e34());
@@ -103,6 +102,7 @@ pub fn residual<T: Scalar>(
     k: &ElementConstants,
     a: &AeroConstants,
     load_factor: f64,
+    density: f64,
     x: &[T],
     xdot: &[T],
     lambda: &[T],
@@ -121,7 +121,7 @@ pub fn residual<T: Scalar>(
     for (l, bi) in lambda.iter().zip(a.inflow.b.iter()) {
         lambda0 += *l * T::of(0.5 * bi);
     }
-    let (fb, mb) = section_loads(a, &vel, &omg, &veld, &omgd, lambda0);
+    let (fb, mb) = section_loads(a, density, &vel, &omg, &veld, &omgd, lambda0);
     let t = c_matrix(&rescale(&v(x, var::THETA))).transpose() * mat3::<T>(&k.c_ab);
     let hl = T::of(0.5 * k.length * load_factor);
     let fa = t * fb * hl;
@@ -172,10 +172,12 @@ impl AeroJacobians {
 }
 
 /// Fill the analytic aerodynamic Jacobians at a state.
+#[allow(clippy::too_many_arguments)]
 pub fn jacobians(
     k: &ElementConstants,
     a: &AeroConstants,
     load_factor: f64,
+    density: f64,
     x: &[f64],
     xdot: &[f64],
     lambda: &[f64],
@@ -189,9 +191,9 @@ pub fn jacobians(
     let veld = m11 * pd + m12 * hd;
     let omgd = m21 * pd + m22 * hd;
     let lambda0: f64 = (0..n).map(|i| 0.5 * a.inflow.b[i] * lambda[i]).sum();
-    let (fb, mb) = section_loads(a, &vel, &omg, &veld, &omgd, lambda0);
+    let (fb, mb) = section_loads(a, density, &vel, &omg, &veld, &omgd, lambda0);
     let (b, d, e34) = (a.semichord, a.d, a.e34());
-    let rho = a.density;
+    let rho = density;
     let pib2 = std::f64::consts::PI * rho * b * b;
     let v2 = vel[1];
     let s = -vel[2] + e34 * omg[0] - lambda0;
@@ -289,6 +291,9 @@ mod tests {
     use super::*;
     use num_complex::Complex64;
 
+    /// Air density of the tests [kg/m^3].
+    const RHO: f64 = 0.0889;
+
     fn constants() -> (ElementConstants, AeroConstants) {
         let sec = crate::presets::patil_wing_section();
         let mut mass = sec.mass;
@@ -302,8 +307,7 @@ mod tests {
         let k = ElementConstants {
             length: 2.0,
             c_ab: rot,
-            v_e: Vector3::new(0.0, 25.0, 0.0),
-            omega: Vector3::zeros(),
+            midpoint: Vector3::zeros(),
             s: [Matrix3::zeros(); 4],
             minv: [blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3)],
             mu: 0.75,
@@ -321,7 +325,6 @@ mod tests {
             cl0: 0.2,
             cd0: 0.01,
             cm0: -0.05,
-            density: 0.0889,
             suction: 0.9,
             suction_point: -0.1, // mid-chord (d = 0.1 forward of the reference axis)
             inflow: InflowMatrices::new(4),
@@ -342,7 +345,7 @@ mod tests {
         let lam: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
         let lamd: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
         let mut jac = AeroJacobians::zeros(n);
-        jacobians(&k, &a, 0.8, &x, &xd, &lam, &mut jac);
+        jacobians(&k, &a, 0.8, RHO, &x, &xd, &lam, &mut jac);
         let cplx = |v: &[f64]| {
             v.iter()
                 .map(|&r| Complex64::new(r, 0.0))
@@ -352,7 +355,7 @@ mod tests {
         let eval = |x: &[Complex64], xd: &[Complex64], l: &[Complex64], ld: &[Complex64]| {
             let mut eq = vec![Complex64::new(0.0, 0.0); 12];
             let mut inf = vec![Complex64::new(0.0, 0.0); n];
-            residual(&k, &a, 0.8, x, xd, l, ld, &mut eq, &mut inf);
+            residual(&k, &a, 0.8, RHO, x, xd, l, ld, &mut eq, &mut inf);
             (eq, inf)
         };
         let mut worst = 0.0f64;
@@ -422,14 +425,14 @@ mod tests {
         let (u, alpha): (f64, f64) = (30.0, 0.05);
         let vel = Vector3::new(0.0, u * alpha.cos(), -u * alpha.sin());
         let z = Vector3::zeros();
-        let (f, m) = section_loads(&a, &vel, &z, &z, &z, 0.0);
-        let lc = a.density * a.semichord * u * alpha.cos() * a.lift_slope * u * alpha.sin();
+        let (f, m) = section_loads(&a, RHO, &vel, &z, &z, &z, 0.0);
+        let lc = RHO * a.semichord * u * alpha.cos() * a.lift_slope * u * alpha.sin();
         assert!((f[2] - lc).abs() < 1e-12 * lc);
         assert!((m[0] - a.ac_arm * lc).abs() < 1e-12 * lc);
         // full leading-edge suction: f2 = Lc * alpha_e; with efficiency 0 only the (zero) drag is left
         assert!((f[1] - lc * (alpha.tan())).abs() < 1e-12 * lc);
         a.suction = 0.0;
-        assert_eq!(section_loads(&a, &vel, &z, &z, &z, 0.0).0[1], 0.0);
+        assert_eq!(section_loads(&a, RHO, &vel, &z, &z, &z, 0.0).0[1], 0.0);
     }
 
     #[test]
@@ -449,8 +452,8 @@ mod tests {
         let lambda0 = 0.4;
         let q = -vel[2] + (0.5 * b - d) * omg[0];
         let pi = std::f64::consts::PI;
-        let garrick = pi * a.density * b * (2.0 * (q - lambda0) - b * omg[0]).powi(2) / 2.0;
-        let (f, _) = section_loads(&a, &vel, &omg, &z, &z, lambda0);
+        let garrick = pi * RHO * b * (2.0 * (q - lambda0) - b * omg[0]).powi(2) / 2.0;
+        let (f, _) = section_loads(&a, RHO, &vel, &omg, &z, &z, lambda0);
         assert!(
             (f[1] - garrick).abs() < 1e-12 * garrick,
             "{} vs {garrick}",
@@ -458,7 +461,7 @@ mod tests {
         );
         // The 3/4-chord point instead gives the lift tilt Lc·αe, which differs under pitch rate.
         a.suction_point = 0.5 * b - d;
-        let (f34, _) = section_loads(&a, &vel, &omg, &z, &z, lambda0);
+        let (f34, _) = section_loads(&a, RHO, &vel, &omg, &z, &z, lambda0);
         let tilt = f34[2] * (q - lambda0) / vel[1];
         assert!((f34[1] - tilt).abs() < 1e-12 * tilt);
         assert!((f34[1] - garrick).abs() > 0.1 * garrick);
@@ -468,7 +471,7 @@ mod tests {
         a.suction_point = -d;
         let omg = Vector3::new(2.0, 0.0, 0.0);
         let vel = Vector3::new(0.0, 28.0, -(lambda0 + d * omg[0]));
-        let (f, _) = section_loads(&a, &vel, &omg, &z, &z, lambda0);
+        let (f, _) = section_loads(&a, RHO, &vel, &omg, &z, &z, lambda0);
         assert!(f[1].abs() < 1e-14, "suction {}", f[1]);
         assert!(f[2].abs() > 0.1, "lift {}", f[2]);
     }

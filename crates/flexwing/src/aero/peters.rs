@@ -1,11 +1,15 @@
 //! Peters finite-state inflow matrices (theory.md §5.3, eq. 5.8):
 //! `A λ̇ + (V2/b) λ = c ẇ_{3/4}`, induced inflow `λ0 = ½ bᵀ λ`.
 //!
-//! First piece of the aerodynamics issue: the matrices and the frequency response that
-//! approximates Theodorsen's C(k). Not yet coupled to the beam.
+//! The matrices and the frequency response that approximates Theodorsen's C(k); the airloads
+//! of [`crate::aero::airloads`] use them.
 
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
+
+/// The most inflow states an element may have (the deck's limit; the airloads keep them on the
+/// stack).
+pub const MAX_INFLOW_STATES: usize = 20;
 
 /// The inflow matrices for `n` states.
 #[derive(Debug, Clone, PartialEq)]

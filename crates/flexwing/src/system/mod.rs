@@ -1,0 +1,748 @@
+//! The assembled system: one state layout and one residual `R(x, ẋ, inputs)` for the whole
+//! model, with sparse analytic Jacobians `A = dR/dx` and `B = dR/dẋ` (theory.md §3.5-3.8).
+//!
+//! A system is a [`StateLayout`] (where every unknown sits, with its scale) and a list of
+//! [`Component`]s (beam elements, node conditions, airloads, and whatever a user adds), each of
+//! which adds its equations into the residual and its derivatives into the Jacobians. The system
+//! is immutable once built: the operating point (load factor, flight condition, time, controls)
+//! is an [`Inputs`] argument of every evaluation.
+//!
+//! Scaling (§3.8): the state vector stores `x = X / c` and the residual `r = w R`, with the column
+//! scales c (forces, moments and reactions by s_F) and row weights w (equilibrium rows by 1/s_F,
+//! kinematic rows by ΔL/2) of the layout, so every entry is O(1) in its own units. Components
+//! see physical values only.
+
+pub mod component;
+pub mod inputs;
+pub mod layout;
+
+use std::sync::Arc;
+
+use nalgebra::{Matrix3, Vector3};
+use num_complex::Complex64;
+
+use crate::aero::airloads::AeroConstants;
+use crate::aero::peters::{InflowMatrices, MAX_INFLOW_STATES};
+use crate::aero::PetersAirloads;
+use crate::beam::element::{ElementConstants, LoadState};
+use crate::beam::{BeamElement, NodeConditions, NodeLoad};
+use crate::error::{ModelError, SolveError};
+use crate::model::{Model, SuctionUpwash, Support};
+use crate::section::rigid_body_mass;
+use component::{DynComponent, JacobianSink, Rows, StateView};
+
+pub use component::{Component, Pattern};
+pub use inputs::{FlightCondition, Inputs};
+pub use layout::{BlockKind, ElementBlock, LayoutBuilder, NodeBlock, StateLayout};
+
+/// The assembled system of a model.
+#[derive(Debug, Clone)]
+pub struct System {
+    layout: StateLayout,
+    components: Vec<Arc<dyn DynComponent>>,
+    force_scale: f64,
+    pattern_a: Pattern,
+    pattern_b: Pattern,
+    /// Constants of each beam element (frames, masses), for reports and initial states.
+    elements: Vec<ElementConstants>,
+    /// Undeformed node positions (a).
+    node_positions: Vec<Vector3<f64>>,
+    /// The model's own operating point: full load, its frame motion, air density and gravity.
+    operating_point: Inputs,
+    has_aerodynamics: bool,
+}
+
+/// Physical (unscaled) unknowns of one element.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElementState {
+    pub u: Vector3<f64>,
+    pub theta: Vector3<f64>,
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    pub p: Vector3<f64>,
+    pub h: Vector3<f64>,
+}
+
+/// Physical unknowns of one node: displacement and rotation parameters (free node),
+/// or support reactions (clamped node; then u and theta are the prescribed zeros).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeState {
+    pub u: Vector3<f64>,
+    pub theta: Vector3<f64>,
+    /// Reaction force and moment of the support on the structure (a), zero for a free node.
+    pub reaction_force: Vector3<f64>,
+    pub reaction_moment: Vector3<f64>,
+}
+
+fn blocks3(m: &nalgebra::Matrix6<f64>) -> [Matrix3<f64>; 4] {
+    let b = |i, j| m.fixed_view::<3, 3>(i, j).into_owned();
+    [b(0, 0), b(0, 3), b(3, 0), b(3, 3)]
+}
+
+/// Discretisation choices that are not part of the physical model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SystemOptions {
+    /// Add the mesh-dependent flexibility ΔL²/12 · S_bending to each element's transverse-shear
+    /// flexibility (S33 += ΔL² S55/12, S22 += ΔL² S66/12).
+    ///
+    /// With constant unknowns per element, the plain weakest-form element integrates the
+    /// rotation along the element by the trapezoid rule; the added term is exactly that
+    /// rule's error for the quadratic rotation of a linearly varying moment, so the static
+    /// nodal deflections of a tip-loaded cantilever become exact, and the 8-element
+    /// frequencies become those of the paper's Table 2 (equivalently: consistent instead of
+    /// midpoint-averaged translational mass). Still second-order accurate; vanishes as ΔL → 0.
+    /// Default: true.
+    pub bending_correction: bool,
+    /// Include the Peters airloads and inflow of the lifting elements (§5). Default: true.
+    /// `false` gives the structure in vacuo.
+    pub aerodynamics: bool,
+}
+
+impl Default for SystemOptions {
+    fn default() -> Self {
+        Self {
+            bending_correction: true,
+            aerodynamics: true,
+        }
+    }
+}
+
+impl SystemOptions {
+    /// The structure alone (no airloads), with the default element.
+    pub fn in_vacuo() -> Self {
+        Self {
+            aerodynamics: false,
+            ..Self::default()
+        }
+    }
+}
+
+/// Builds a [`System`] from a model, with options and added components.
+#[derive(Debug)]
+pub struct SystemBuilder<'m> {
+    model: &'m Model,
+    options: SystemOptions,
+    extra: Vec<Box<dyn DynComponent>>,
+}
+
+impl<'m> SystemBuilder<'m> {
+    /// The system of `model` with the default options and no added components.
+    pub fn new(model: &'m Model) -> Self {
+        Self {
+            model,
+            options: SystemOptions::default(),
+            extra: Vec::new(),
+        }
+    }
+
+    /// Discretisation options.
+    pub fn options(mut self, options: SystemOptions) -> Self {
+        self.options = options;
+        self
+    }
+
+    /// Add a component (after the beam, the node conditions and the airloads of the model).
+    pub fn component<C: Component + 'static>(mut self, component: C) -> Self {
+        self.extra.push(Box::new(component));
+        self
+    }
+
+    /// Build the system: layout, components, Jacobian patterns.
+    pub fn build(self) -> Result<System, ModelError> {
+        System::assemble(self.model, &self.options, self.extra)
+    }
+}
+
+impl System {
+    /// Build the system of equations of a model with the default options.
+    pub fn new(model: &Model) -> Result<Self, ModelError> {
+        SystemBuilder::new(model).build()
+    }
+
+    /// Build the system of equations of a model (smears lumped masses, sums loads, builds the pattern).
+    pub fn with_options(model: &Model, options: &SystemOptions) -> Result<Self, ModelError> {
+        SystemBuilder::new(model).options(*options).build()
+    }
+
+    fn assemble(
+        model: &Model,
+        options: &SystemOptions,
+        extra: Vec<Box<dyn DynComponent>>,
+    ) -> Result<Self, ModelError> {
+        let ne = model.elements.len();
+        let nn = model.nodes.len();
+        if ne == 0 {
+            return Err(ModelError::Empty);
+        }
+        if !model.nodes.iter().any(|n| n.support == Support::Clamped) {
+            return Err(ModelError::NoSupport);
+        }
+        for (e, el) in model.elements.iter().enumerate() {
+            if let Some(&n) = el.nodes.iter().find(|&&n| n >= nn) {
+                return Err(ModelError::BadNode {
+                    what: format!("element {e}"),
+                    node: n,
+                    count: nn,
+                });
+            }
+        }
+        let conn = model.node_connectivity();
+        for (j, (s, e)) in conn.iter().enumerate() {
+            if s.is_empty() && e.is_empty() {
+                return Err(ModelError::IsolatedNode { node: j });
+            }
+        }
+        let bad_node = |what: String, node: usize| ModelError::BadNode {
+            what,
+            node,
+            count: nn,
+        };
+        // Element masses, with lumped masses smeared into an adjacent element (§3.4).
+        let mut masses: Vec<nalgebra::Matrix6<f64>> =
+            model.elements.iter().map(|e| e.section.mass).collect();
+        for (i, lm) in model.lumped_masses.iter().enumerate() {
+            if lm.node >= nn {
+                return Err(bad_node(format!("lumped mass {i}"), lm.node));
+            }
+            let e = conn[lm.node]
+                .0
+                .first()
+                .or(conn[lm.node].1.first())
+                .copied()
+                .ok_or(ModelError::IsolatedNode { node: lm.node })?;
+            let el = &model.elements[e];
+            let cba = el.c_ab.transpose();
+            let eta = cba * (model.nodes[lm.node].position + lm.offset - el.midpoint);
+            let j_b = cba * lm.inertia * el.c_ab;
+            masses[e] += rigid_body_mass(lm.mass, &eta, &j_b) / el.length;
+        }
+        let mut elements = Vec::with_capacity(ne);
+        for (e, el) in model.elements.iter().enumerate() {
+            for &n in &el.nodes {
+                if n >= nn {
+                    return Err(bad_node(format!("element {e}"), n));
+                }
+            }
+            if !(el.length > 0.0 && el.length.is_finite()) {
+                return Err(ModelError::BadElement {
+                    element: e,
+                    reason: format!("length {} is not positive", el.length),
+                });
+            }
+            let minv = masses[e].try_inverse().ok_or(ModelError::BadElement {
+                element: e,
+                reason: "mass matrix is singular".into(),
+            })?;
+            let m21 = masses[e].fixed_view::<3, 3>(3, 0).into_owned();
+            let mut compliance = el.section.compliance;
+            if options.bending_correction {
+                let h2 = el.length * el.length / 12.0;
+                compliance[(2, 2)] += h2 * compliance[(4, 4)];
+                compliance[(1, 1)] += h2 * compliance[(5, 5)];
+            }
+            elements.push(ElementConstants {
+                length: el.length,
+                c_ab: el.c_ab,
+                midpoint: el.midpoint,
+                s: blocks3(&compliance),
+                minv: blocks3(&minv),
+                mu: masses[e][(0, 0)],
+                first_moment: Vector3::new(m21[(2, 1)], m21[(0, 2)], m21[(1, 0)]),
+                dead_force: Vector3::zeros(),
+                dead_moment: Vector3::zeros(),
+                follower_force: Vector3::zeros(),
+                follower_moment: Vector3::zeros(),
+            });
+        }
+        for (i, dl) in model.distributed_loads.iter().enumerate() {
+            let k = elements.get_mut(dl.element).ok_or(ModelError::BadElement {
+                element: dl.element,
+                reason: format!("distributed load {i} refers to a missing element"),
+            })?;
+            if dl.follower {
+                k.follower_force += dl.force;
+                k.follower_moment += dl.moment;
+            } else {
+                k.dead_force += dl.force;
+                k.dead_moment += dl.moment;
+            }
+        }
+        let mut node_loads: Vec<NodeLoad> = (0..nn)
+            .map(|j| {
+                let e = conn[j]
+                    .0
+                    .first()
+                    .or(conn[j].1.first())
+                    .copied()
+                    .unwrap_or(0);
+                NodeLoad {
+                    c_ab: model.elements[e].c_ab,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        for (i, pl) in model.point_loads.iter().enumerate() {
+            let nl = node_loads
+                .get_mut(pl.node)
+                .ok_or(bad_node(format!("point load {i}"), pl.node))?;
+            if pl.follower {
+                nl.follower_force += pl.force;
+                nl.follower_moment += pl.moment;
+            } else {
+                nl.dead_force += pl.force;
+                nl.dead_moment += pl.moment;
+            }
+        }
+        let clamped: Vec<bool> = model
+            .nodes
+            .iter()
+            .map(|n| n.support == Support::Clamped)
+            .collect();
+        let force_scale = Self::choose_force_scale(model);
+        let mut aero = Vec::with_capacity(ne);
+        for (e, el) in model.elements.iter().enumerate() {
+            let a = match &el.aero {
+                Some(af) if options.aerodynamics && model.air_density > 0.0 => {
+                    if !(1..=MAX_INFLOW_STATES).contains(&af.inflow_states) {
+                        return Err(ModelError::BadElement {
+                            element: e,
+                            reason: format!(
+                                "the Peters airloads need 1 to {MAX_INFLOW_STATES} inflow states, not {}",
+                                af.inflow_states
+                            ),
+                        });
+                    }
+                    if af.chord.is_nan() || af.chord <= 0.0 || !af.lift_slope.is_finite() {
+                        return Err(ModelError::BadElement {
+                            element: e,
+                            reason: "airfoil chord must be positive".into(),
+                        });
+                    }
+                    let b = 0.5 * af.chord;
+                    let d = (af.reference_axis - 0.5) * af.chord;
+                    Some(AeroConstants {
+                        semichord: b,
+                        d,
+                        ac_arm: (af.reference_axis - af.aerodynamic_centre) * af.chord,
+                        lift_slope: af.lift_slope,
+                        cl0: af.cl0,
+                        cd0: af.cd0,
+                        cm0: af.cm0,
+                        suction: af.suction_efficiency,
+                        suction_point: match af.suction_upwash {
+                            SuctionUpwash::MidChord => -d,
+                            SuctionUpwash::ThreeQuarterChord => 0.5 * b - d,
+                        },
+                        inflow: InflowMatrices::new(af.inflow_states),
+                    })
+                }
+                _ => None,
+            };
+            aero.push(a);
+        }
+        // The layout: element and node blocks, then the states each component declares.
+        let lengths: Vec<f64> = model.elements.iter().map(|e| e.length).collect();
+        let mut builder = LayoutBuilder::new(&lengths, &clamped, force_scale);
+        let nodes_of = |e: usize, l: &StateLayout| {
+            let [a, b] = model.elements[e].nodes;
+            [l.node(a), l.node(b)]
+        };
+        let mut components: Vec<Box<dyn DynComponent>> = Vec::with_capacity(2 * ne + nn);
+        for (e, k) in elements.iter().enumerate() {
+            let l = builder.layout();
+            components.push(Box::new(BeamElement::new(
+                e,
+                k.clone(),
+                l.element(e),
+                nodes_of(e, l),
+            )));
+            if let Some(a) = aero[e].take() {
+                components.push(Box::new(PetersAirloads::new(
+                    e,
+                    k.clone(),
+                    a,
+                    l.element(e),
+                    nodes_of(e, l),
+                )));
+            }
+        }
+        for (j, load) in node_loads.into_iter().enumerate() {
+            components.push(Box::new(NodeConditions::new(
+                j,
+                builder.layout().node(j),
+                load,
+            )));
+        }
+        let has_aerodynamics = components.len() > ne + nn;
+        components.extend(extra);
+        for c in &mut components {
+            c.declare(&mut builder)?;
+        }
+        let layout = builder.finish();
+        let mut sys = Self {
+            layout,
+            components: components.into_iter().map(Arc::from).collect(),
+            force_scale,
+            pattern_a: Vec::new(),
+            pattern_b: Vec::new(),
+            elements,
+            node_positions: model.nodes.iter().map(|n| n.position).collect(),
+            operating_point: Inputs::steady(model.flight_condition()),
+            has_aerodynamics,
+        };
+        let x0 = vec![0.0; sys.len()];
+        let (mut pa, mut pb) = (Vec::new(), Vec::new());
+        sys.emit_jacobians(
+            &x0,
+            &x0,
+            &sys.operating_point,
+            JacobianSink::pattern(&mut pa, &mut pb),
+        );
+        sys.pattern_a = pa;
+        sys.pattern_b = pb;
+        Ok(sys)
+    }
+
+    /// Force scale s_F: a power of two near the median bending/torsion stiffness over the span squared.
+    fn choose_force_scale(model: &Model) -> f64 {
+        let span: f64 = model
+            .elements
+            .iter()
+            .map(|e| e.length)
+            .sum::<f64>()
+            .max(1e-9);
+        let mut stiff: Vec<f64> = model
+            .elements
+            .iter()
+            .flat_map(|e| (3..6).map(move |i| e.section.compliance[(i, i)]))
+            .filter(|s| *s > 0.0)
+            .map(|s| 1.0 / s)
+            .collect();
+        if stiff.is_empty() {
+            return 1.0;
+        }
+        stiff.sort_by(f64::total_cmp);
+        let median = stiff[stiff.len() / 2];
+        2f64.powi((median / (span * span)).log2().round().clamp(-60.0, 60.0) as i32)
+    }
+
+    /// The state layout: where each unknown sits, its name and scale.
+    pub fn layout(&self) -> &StateLayout {
+        &self.layout
+    }
+
+    /// Number of unknowns (= number of equations).
+    pub fn len(&self) -> usize {
+        self.layout.len()
+    }
+
+    /// True if the system has no unknowns (never for a valid model).
+    pub fn is_empty(&self) -> bool {
+        self.layout.is_empty()
+    }
+
+    /// Names of the components, in assembly order.
+    pub fn component_names(&self) -> Vec<String> {
+        self.components.iter().map(|c| c.name()).collect()
+    }
+
+    /// The model's own operating point: full load, the model's frame motion, air density and
+    /// gravity, time 0, no control deflections.
+    pub fn operating_point(&self) -> &Inputs {
+        &self.operating_point
+    }
+
+    /// Number of control inputs the system takes (none yet: flaps come with the aircraft).
+    pub fn n_controls(&self) -> usize {
+        0
+    }
+
+    /// Check that `inputs` fit the system: finite values, a non-negative air density, one
+    /// deflection per control.
+    pub fn check_inputs(&self, inputs: &Inputs) -> Result<(), SolveError> {
+        let f = &inputs.flight;
+        let finite = [inputs.time, inputs.load_factor, f.air_density]
+            .iter()
+            .chain(f.velocity.iter())
+            .chain(f.angular_velocity.iter())
+            .chain(f.gravity.iter())
+            .chain(inputs.controls.iter())
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(SolveError::BadInput(format!(
+                "every input must be finite: {inputs:?}"
+            )));
+        }
+        if f.air_density < 0.0 {
+            return Err(SolveError::BadInput(format!(
+                "the air density must not be negative (got {} kg/m^3)",
+                f.air_density
+            )));
+        }
+        if inputs.controls.len() != self.n_controls() {
+            return Err(SolveError::BadInput(format!(
+                "the system has {} controls, the inputs give {} deflections",
+                self.n_controls(),
+                inputs.controls.len()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Row weights that undo the element-length weighting of the kinematic rows f_P, f_H
+    /// (1 elsewhere). The Newton solve wants those rows weighted; the sparse LU of the shifted
+    /// pencil pivots better without (eigenvalues do not depend on row scaling).
+    pub fn kinematic_row_unweights(&self) -> Vec<f64> {
+        let mut w = vec![1.0; self.len()];
+        let rs = self.layout.row_scale();
+        for e in 0..self.layout.n_elements() {
+            let p = self.layout.element(e).p();
+            for i in p..p + 6 {
+                w[i] = 1.0 / rs[i];
+            }
+        }
+        w
+    }
+
+    /// Indices of every rotation-parameter unknown (element θ and free-node θ̂).
+    pub fn rotation_indices(&self) -> impl Iterator<Item = usize> + '_ {
+        self.layout.rotation_indices()
+    }
+
+    /// Number of inflow states in the system.
+    pub fn n_inflow(&self) -> usize {
+        self.layout.n_inflow()
+    }
+
+    /// True if the system includes airloads.
+    pub fn has_aerodynamics(&self) -> bool {
+        self.has_aerodynamics
+    }
+
+    pub fn n_elements(&self) -> usize {
+        self.layout.n_elements()
+    }
+
+    pub fn n_nodes(&self) -> usize {
+        self.layout.n_nodes()
+    }
+
+    /// The force scale s_F of §3.8.
+    pub fn force_scale(&self) -> f64 {
+        self.force_scale
+    }
+
+    /// Scale factors: physical unknown i = `column_scale()[i]` * scaled unknown i.
+    pub fn column_scale(&self) -> &[f64] {
+        self.layout.column_scale()
+    }
+
+    /// Sparsity pattern of A = dR/dx, in the order of [`System::jacobians`] values.
+    pub fn pattern_a(&self) -> &Pattern {
+        &self.pattern_a
+    }
+
+    /// Sparsity pattern of B = dR/dxdot.
+    pub fn pattern_b(&self) -> &Pattern {
+        &self.pattern_b
+    }
+
+    /// Human-readable name of unknown `i` (for error messages).
+    pub fn unknown_name(&self, i: usize) -> String {
+        self.layout.unknown_name(i)
+    }
+
+    /// Initial guess (scaled) at the model's own operating point: see [`System::initial_state_at`].
+    pub fn initial_state(&self) -> Vec<f64> {
+        self.initial_state_at(&self.operating_point)
+    }
+
+    /// Initial guess (scaled): undeformed, momenta of the rigid motion of frame a at the given
+    /// flight condition (§6).
+    pub fn initial_state_at(&self, inputs: &Inputs) -> Vec<f64> {
+        let mut x = vec![0.0; self.len()];
+        let load = LoadState::of(inputs);
+        for (e, k) in self.elements.iter().enumerate() {
+            let cba = k.c_ab.transpose();
+            let vb = cba * k.frame_velocity(&load);
+            let wb = cba * load.frame_angular_velocity;
+            // [P; H] = M [V; Omega]; M is the inverse of minv.
+            let mut minv6 = nalgebra::Matrix6::zeros();
+            minv6.fixed_view_mut::<3, 3>(0, 0).copy_from(&k.minv[0]);
+            minv6.fixed_view_mut::<3, 3>(0, 3).copy_from(&k.minv[1]);
+            minv6.fixed_view_mut::<3, 3>(3, 0).copy_from(&k.minv[2]);
+            minv6.fixed_view_mut::<3, 3>(3, 3).copy_from(&k.minv[3]);
+            let vw = nalgebra::Vector6::new(vb[0], vb[1], vb[2], wb[0], wb[1], wb[2]);
+            let ph = minv6
+                .try_inverse()
+                .map(|m| m * vw)
+                .unwrap_or_else(nalgebra::Vector6::zeros);
+            let p = self.layout.element(e).p();
+            x[p..p + 6].copy_from_slice(ph.as_slice());
+        }
+        x
+    }
+
+    /// The residual of every component into `r`, then the row weights.
+    fn assemble_residual<T: crate::scalar::Scalar>(
+        &self,
+        x: &[T],
+        xdot: &[T],
+        r: &mut [T],
+        eval: impl Fn(&dyn DynComponent, &StateView<'_, T>, &StateView<'_, T>, &mut Rows<'_, T>),
+    ) {
+        let n = self.len();
+        assert!(
+            x.len() == n && xdot.len() == n && r.len() == n,
+            "state vectors must have length {n}"
+        );
+        r.iter_mut().for_each(|v| *v = T::zero());
+        let cs = self.layout.column_scale();
+        let (xv, xdv) = (StateView::new(x, cs), StateView::new(xdot, cs));
+        {
+            let mut rows = Rows::new(r);
+            for c in &self.components {
+                eval(c.as_ref(), &xv, &xdv, &mut rows);
+            }
+        }
+        for (v, &w) in r.iter_mut().zip(self.layout.row_scale()) {
+            *v *= T::of(w);
+        }
+    }
+
+    /// Scaled residual R(x, ẋ, inputs).
+    pub fn residual(&self, x: &[f64], xdot: &[f64], inputs: &Inputs, r: &mut [f64]) {
+        self.assemble_residual(x, xdot, r, |c, x, xd, r| c.residual_f64(x, xd, inputs, r))
+    }
+
+    /// Scaled residual at complex arguments (non-conjugating arithmetic), for complex-step
+    /// derivative checks: Im R(x + i h v) / h = (dR/dx) v.
+    pub fn residual_complex(
+        &self,
+        x: &[Complex64],
+        xdot: &[Complex64],
+        inputs: &Inputs,
+        r: &mut [Complex64],
+    ) {
+        self.assemble_residual(x, xdot, r, |c, x, xd, r| c.residual_c64(x, xd, inputs, r))
+    }
+
+    /// Values of A = dR/dx and B = dR/dxdot (scaled), in the order of the patterns.
+    pub fn jacobians(
+        &self,
+        x: &[f64],
+        xdot: &[f64],
+        inputs: &Inputs,
+        a: &mut Vec<f64>,
+        b: &mut Vec<f64>,
+    ) {
+        a.clear();
+        b.clear();
+        let (rs, cs) = (self.layout.row_scale(), self.layout.column_scale());
+        self.emit_jacobians(x, xdot, inputs, JacobianSink::values(a, Some(b), rs, cs));
+        debug_assert_eq!(a.len(), self.pattern_a.len());
+        debug_assert_eq!(b.len(), self.pattern_b.len());
+    }
+
+    /// Values of A only.
+    pub fn jacobian_a(&self, x: &[f64], xdot: &[f64], inputs: &Inputs, a: &mut Vec<f64>) {
+        a.clear();
+        let (rs, cs) = (self.layout.row_scale(), self.layout.column_scale());
+        self.emit_jacobians(x, xdot, inputs, JacobianSink::values(a, None, rs, cs));
+        debug_assert_eq!(a.len(), self.pattern_a.len());
+    }
+
+    /// Every component's Jacobian entries, in a fixed order that does not depend on the values,
+    /// so the same walk builds the pattern (once) and fills the value slots (every iteration).
+    fn emit_jacobians(&self, x: &[f64], xdot: &[f64], inputs: &Inputs, mut sink: JacobianSink<'_>) {
+        let cs = self.layout.column_scale();
+        let (xv, xdv) = (StateView::new(x, cs), StateView::new(xdot, cs));
+        for c in &self.components {
+            c.jacobians(&xv, &xdv, inputs, &mut sink);
+        }
+    }
+
+    /// Physical unknowns of element `e` from the scaled state.
+    pub fn element_state(&self, x: &[f64], e: usize) -> ElementState {
+        let b = self.layout.element(e);
+        let v = StateView::new(x, self.layout.column_scale());
+        ElementState {
+            u: v.vec3(b.u()),
+            theta: v.vec3(b.theta()),
+            force: v.vec3(b.force()),
+            moment: v.vec3(b.moment()),
+            p: v.vec3(b.p()),
+            h: v.vec3(b.h()),
+        }
+    }
+
+    /// Physical unknowns of node `j` from the scaled state.
+    pub fn node_state(&self, x: &[f64], j: usize) -> NodeState {
+        let v = StateView::new(x, self.layout.column_scale());
+        match self.layout.node(j) {
+            NodeBlock::Free { offset } => NodeState {
+                u: v.vec3(offset),
+                theta: v.vec3(offset + 3),
+                reaction_force: Vector3::zeros(),
+                reaction_moment: Vector3::zeros(),
+            },
+            NodeBlock::Clamped { offset } => NodeState {
+                u: Vector3::zeros(),
+                theta: Vector3::zeros(),
+                reaction_force: v.vec3(offset),
+                reaction_moment: v.vec3(offset + 3),
+            },
+        }
+    }
+
+    /// Deformed node positions (a) of the scaled state.
+    pub fn deformed_nodes(&self, x: &[f64]) -> Vec<Vector3<f64>> {
+        (0..self.n_nodes())
+            .map(|j| self.node_positions[j] + self.node_state(x, j).u)
+            .collect()
+    }
+
+    /// Undeformed node positions (a).
+    pub fn node_positions(&self) -> &[Vector3<f64>] {
+        &self.node_positions
+    }
+
+    /// Undeformed frame C^ab of element `e`.
+    pub fn element_frame(&self, e: usize) -> nalgebra::Matrix3<f64> {
+        self.elements[e].c_ab
+    }
+
+    /// Squared radius of gyration about b1 of element `e` (for mode classification) [m^2].
+    pub fn element_gyration_radius_sq(&self, e: usize) -> f64 {
+        // (M^-1)_22 block inverse gives the inertia; use its (1,1) entry over mu.
+        let k = &self.elements[e];
+        let i11 = k.minv[3].try_inverse().map(|m| m[(0, 0)]).unwrap_or(0.0);
+        (i11 / k.mu).abs()
+    }
+
+    /// True if node `j` is clamped.
+    pub fn is_clamped(&self, j: usize) -> bool {
+        self.layout.node(j).is_clamped()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inputs_at_speed_keep_the_model_flight_direction_and_rotation() {
+        let mut m = crate::presets::patil_wing(2);
+        // At rest: the sweep flies along a2.
+        let s = System::new(&m).unwrap();
+        let i = s.operating_point().at_speed(20.0);
+        assert_eq!(i.flight.velocity, Vector3::new(0.0, 20.0, 0.0));
+        // A yawed, rolling frame keeps its direction and angular velocity.
+        m.frame.velocity = Vector3::new(3.0, 4.0, 0.0);
+        m.frame.angular_velocity = Vector3::new(0.0, 0.1, 0.0);
+        let s = System::new(&m).unwrap();
+        let i = s.operating_point().at_speed(10.0);
+        assert!((i.flight.velocity - Vector3::new(6.0, 8.0, 0.0)).norm() < 1e-12);
+        assert_eq!(i.flight.angular_velocity, m.frame.angular_velocity);
+    }
+}
