@@ -6,9 +6,8 @@ use anyhow::{Context, Result};
 use flexwing::deck::{self, Deck};
 use flexwing::model::Model;
 use flexwing::modes::{self, Mode};
-use flexwing::newton::NewtonParams;
-use flexwing::static_solve::{self, SteadyParams, SteadySolution};
-use flexwing::system::{System, SystemOptions};
+use flexwing::static_solve::{self, SteadySolution};
+use flexwing::system::System;
 use serde_json::json;
 
 use crate::plot::{self, Chart, Series, Style};
@@ -22,17 +21,22 @@ pub struct Loaded {
     pub system: System,
 }
 
-/// Read the deck (or the built-in wing), apply overrides, build the model and system.
-pub fn load(args: &DeckArgs, aerodynamics: bool) -> Result<Loaded> {
-    let deck = match &args.deck {
-        Some(p) => deck::load_file(p, &args.overrides)?,
-        None => deck::parse_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &args.overrides)?,
+/// Read the deck (or the built-in wing), apply the `--set` overrides and then the typed edits
+/// of `edit` (e.g. the value of `--alpha`), build the model (checking the deck, once) and the
+/// system.
+pub fn load_with(
+    args: &DeckArgs,
+    aerodynamics: bool,
+    edit: impl FnOnce(&mut Deck),
+) -> Result<Loaded> {
+    let mut deck = match &args.deck {
+        Some(p) => deck::read_file(p, &args.overrides)?,
+        None => deck::read_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &args.overrides)?,
     };
+    edit(&mut deck);
     let model = deck.to_model()?;
-    let options = SystemOptions {
-        bending_correction: deck.solver().bending_correction && !args.plain_element,
-        aerodynamics,
-    };
+    let mut options = deck.system_options(aerodynamics);
+    options.bending_correction &= !args.plain_element;
     let system = System::with_options(&model, &options)
         .with_context(|| format!("{}: cannot assemble the model", deck.file_name()))?;
     Ok(Loaded {
@@ -42,18 +46,9 @@ pub fn load(args: &DeckArgs, aerodynamics: bool) -> Result<Loaded> {
     })
 }
 
-/// Steady-solver parameters from the deck's [solver] table.
-pub fn steady_params(deck: &Deck) -> SteadyParams {
-    let s = deck.solver();
-    SteadyParams {
-        newton: NewtonParams {
-            tolerance: s.tolerance,
-            max_iterations: s.max_iterations,
-            ..Default::default()
-        },
-        load_steps: s.load_steps,
-        max_halvings: s.max_step_halvings,
-    }
+/// [`load_with`] without edits.
+pub fn load(args: &DeckArgs, aerodynamics: bool) -> Result<Loaded> {
+    load_with(args, aerodynamics, |_| {})
 }
 
 pub fn out_dir(given: &Option<PathBuf>, command: &str) -> Result<PathBuf> {
@@ -66,7 +61,7 @@ pub fn out_dir(given: &Option<PathBuf>, command: &str) -> Result<PathBuf> {
 }
 
 pub fn solve_static(l: &Loaded) -> Result<SteadySolution> {
-    static_solve::solve(&l.system, &steady_params(&l.deck), None)
+    static_solve::solve(&l.system, &l.deck.steady_params(), None)
         .with_context(|| format!("{}: static solution failed", l.deck.file_name()))
 }
 

@@ -7,7 +7,7 @@ use flexwing::flutter::{self, InstabilityKind, StabilityParams, StabilityResult}
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
-use crate::commands::{load, out_dir, steady_params};
+use crate::commands::{load_with, out_dir};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::FlutterArgs;
@@ -62,16 +62,16 @@ pub fn run_sweep(
 }
 
 pub fn run(args: &FlutterArgs) -> Result<()> {
-    let mut deck_args = args.deck.clone();
-    if let Some(a) = args.alpha {
-        deck_args.overrides.push(format!("flight.root_aoa_deg={a}"));
-    }
-    let l = load(&deck_args, true)?;
+    let l = load_with(&args.deck, true, |d| {
+        if let Some(a) = args.alpha {
+            d.set_root_aoa_deg(a);
+        }
+    })?;
     let params = StabilityParams {
         speeds: parse_speeds(&args.speeds)?,
         modes: args.modes,
         linear: args.linear,
-        steady: steady_params(&l.deck),
+        steady: l.deck.steady_params(),
         ..Default::default()
     };
     let options = flexwing::system::SystemOptions {

@@ -6,7 +6,7 @@ use flexwing::transient::{release_along, Scheme, Transient, TransientParams};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
-use crate::commands::{load, out_dir, solve_static, steady_params};
+use crate::commands::{load_with, out_dir, solve_static};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::SimulateArgs;
@@ -48,14 +48,14 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             args.amplitude
         );
     }
-    let mut deck = args.deck.clone();
-    if let Some(a) = args.alpha {
-        deck.overrides.push(format!("flight.root_aoa_deg={a}"));
-    }
-    if let Some(u) = args.speed {
-        deck.overrides.push(format!("flight.speed={u}"));
-    }
-    let l = load(&deck, true)?;
+    let l = load_with(&args.deck, true, |d| {
+        if let Some(a) = args.alpha {
+            d.set_root_aoa_deg(a);
+        }
+        if let Some(u) = args.speed {
+            d.set_flight_speed(u);
+        }
+    })?;
     let x0 = solve_static(&l)?.x;
     let ms =
         modes::modes(&l.system, &x0, args.mode).context("modes about the steady state failed")?;
@@ -75,11 +75,11 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let params = TransientParams {
         dt: args.dt,
         steps: args.steps,
-        newton: steady_params(&l.deck).newton,
+        newton: l.deck.steady_params().newton,
         scheme,
     };
     let march = Transient::new(&l.system)?;
-    let bar = if deck.json {
+    let bar = if args.deck.json {
         ProgressBar::with_draw_target(Some(args.steps as u64), ProgressDrawTarget::hidden())
     } else {
         ProgressBar::new(args.steps as u64)
@@ -98,7 +98,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         bar.inc(1);
     })?;
     bar.finish_and_clear();
-    let dir = out_dir(&deck.out, "simulate")?;
+    let dir = out_dir(&args.deck.out, "simulate")?;
     let header = [
         "time_s", "du1_m", "du2_m", "du3_m", "dtheta1", "dtheta2", "dtheta3",
     ];
@@ -125,7 +125,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             .iter()
             .fold(0.0_f64, |m, r| m.max(r[3].abs().max(r[4].abs())))
     };
-    if deck.json {
+    if args.deck.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&json!({

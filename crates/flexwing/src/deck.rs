@@ -109,6 +109,15 @@ impl FieldError {
 /// The returned deck has passed every check, including building its mesh, so
 /// [`Deck::to_model`] will succeed on it.
 pub fn parse_str(text: &str, file_name: &str, overrides: &[String]) -> Result<Deck, DeckError> {
+    let deck = read_str(text, file_name, overrides)?;
+    deck.to_model()?;
+    Ok(deck)
+}
+
+/// Parse and override a deck held in memory, checking its syntax and the types of its fields
+/// but not yet its consistency: edit it in code if needed (e.g. [`Deck::set_root_aoa_deg`]),
+/// then [`Deck::to_model`] checks everything and builds the mesh, once.
+pub fn read_str(text: &str, file_name: &str, overrides: &[String]) -> Result<Deck, DeckError> {
     let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| DeckError {
         file: file_name.to_owned(),
         field: String::new(),
@@ -119,7 +128,6 @@ pub fn parse_str(text: &str, file_name: &str, overrides: &[String]) -> Result<De
     let mut deck: Deck =
         de::from_value(&value).map_err(|e| FieldError::from(e).in_file(file_name))?;
     deck.file_name = file_name.to_owned();
-    deck.to_model()?;
     Ok(deck)
 }
 
@@ -127,13 +135,20 @@ pub fn parse_str(text: &str, file_name: &str, overrides: &[String]) -> Result<De
 ///
 /// A read error is a [`DeckError`] with an empty `field`.
 pub fn load_file(path: &Path, overrides: &[String]) -> Result<Deck, DeckError> {
+    let deck = read_file(path, overrides)?;
+    deck.to_model()?;
+    Ok(deck)
+}
+
+/// Read a deck file, then [`read_str`] it with the file's path as its name.
+pub fn read_file(path: &Path, overrides: &[String]) -> Result<Deck, DeckError> {
     let name = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| DeckError {
         file: name.clone(),
         field: String::new(),
         message: format!("cannot read the deck: {e}"),
     })?;
-    parse_str(&text, &name, overrides)
+    read_str(&text, &name, overrides)
 }
 
 /// `TOML syntax error at line L, column C: ...`, with 1-based line and column.
@@ -187,6 +202,58 @@ impl Deck {
     /// File name the deck was parsed under (used in error messages).
     pub fn file_name(&self) -> &str {
         &self.file_name
+    }
+
+    /// Steady-solver settings from `[solver]`: Newton tolerance and iteration cap, load steps,
+    /// step halvings.
+    pub fn steady_params(&self) -> crate::static_solve::SteadyParams {
+        let s = self.solver;
+        crate::static_solve::SteadyParams {
+            newton: crate::newton::NewtonParams {
+                tolerance: s.tolerance,
+                max_iterations: s.max_iterations,
+                ..Default::default()
+            },
+            load_steps: s.load_steps,
+            max_halvings: s.max_step_halvings,
+        }
+    }
+
+    /// Discretisation options from `[solver]` (the bending correction), with or without the
+    /// airloads.
+    pub fn system_options(&self, aerodynamics: bool) -> crate::system::SystemOptions {
+        crate::system::SystemOptions {
+            bending_correction: self.solver.bending_correction,
+            aerodynamics,
+        }
+    }
+
+    /// Set `flight.root_aoa_deg` [deg], adding a `[flight]` table if there is none. Checked by
+    /// [`Deck::to_model`] like any field.
+    pub fn set_root_aoa_deg(&mut self, degrees: f64) {
+        self.flight_mut().root_aoa_deg = degrees;
+    }
+
+    /// Set `flight.speed` [m/s], adding a `[flight]` table if there is none.
+    pub fn set_flight_speed(&mut self, speed: f64) {
+        self.flight_mut().speed = Some(speed);
+    }
+
+    /// Switch gravity on (standard g along -a3 unless the deck says otherwise) or off.
+    pub fn set_gravity(&mut self, enabled: bool) {
+        match &mut self.gravity {
+            Some(g) => g.enabled = enabled,
+            None => self.gravity = Some(GravityInput::enabled(enabled)),
+        }
+    }
+
+    /// Member `name`, to edit in code (mesh, section, airfoil); checked by [`Deck::to_model`].
+    pub fn member_mut(&mut self, name: &str) -> Option<&mut MemberInput> {
+        self.members.get_mut(name)
+    }
+
+    fn flight_mut(&mut self) -> &mut FlightSettings {
+        self.flight.get_or_insert_with(FlightSettings::default)
     }
 }
 

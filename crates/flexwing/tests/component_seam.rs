@@ -182,7 +182,7 @@ fn a_tip_spring_raises_the_first_bending_frequency_to_the_closed_form() {
     let bl = tip_spring_root(k);
     let exact = bl * bl * (EI / (MU * L.powi(4))).sqrt();
     // The element is second order: Richardson extrapolation of 32 and 64 elements. What is left
-    // is the rotary inertia the closed form leaves out (i22/μ (βL/L)^2 / 2 ≈ 2e-5).
+    // is the rotary inertia the closed form leaves out (i22/μ (βL/L)^2 / 2 ≈ 7e-6).
     let first = |n: usize| {
         let model = presets::patil_wing(n);
         let sys = SystemBuilder::new(&model)

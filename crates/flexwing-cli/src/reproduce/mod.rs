@@ -22,7 +22,7 @@ use flexwing::system::SystemOptions;
 use nalgebra::Vector3;
 use serde_json::json;
 
-use crate::commands::{out_dir, steady_params};
+use crate::commands::out_dir;
 use crate::flutter_cmd::{crossing_table, result_json, run_sweep, write_vg, VgExtras, VgReference};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
@@ -41,12 +41,24 @@ const MODE_NAMES: [&str; 5] = [
     "First edgewise bending",
 ];
 
-fn wing(elements: usize) -> Result<Model> {
-    let d = deck::parse_str(
+/// The built-in wing deck, to edit in code before [`deck::Deck::to_model`] checks and meshes it.
+fn builtin_wing() -> Result<deck::Deck> {
+    Ok(deck::read_str(
         deck::PATIL_WING,
         deck::PATIL_WING_NAME,
-        &[format!("wing.elements={elements}")],
-    )?;
+        &[],
+    )?)
+}
+
+/// The member `wing` of the built-in deck.
+fn wing_member(d: &mut deck::Deck) -> &mut deck::MemberInput {
+    d.member_mut("wing")
+        .expect("the built-in deck has a member called wing")
+}
+
+fn wing(elements: usize) -> Result<Model> {
+    let mut d = builtin_wing()?;
+    wing_member(&mut d).elements = elements;
     Ok(d.to_model()?)
 }
 
@@ -106,15 +118,10 @@ fn nonlinear_case(
     alpha: f64,
     speeds: Vec<f64>,
 ) -> Result<(flexwing::Model, flutter::StabilityParams)> {
-    let d = deck::parse_str(
-        deck::PATIL_WING,
-        deck::PATIL_WING_NAME,
-        &[
-            format!("flight.root_aoa_deg={alpha}"),
-            "gravity.enabled=true".into(),
-        ],
-    )?;
-    let mut steady = steady_params(&d);
+    let mut d = builtin_wing()?;
+    d.set_root_aoa_deg(alpha);
+    d.set_gravity(true);
+    let mut steady = d.steady_params();
     steady.load_steps = steady.load_steps.max(10);
     let params = flutter::StabilityParams {
         speeds,

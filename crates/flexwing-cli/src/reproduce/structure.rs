@@ -105,7 +105,7 @@ pub(super) fn table2(dir: &Path, report: &mut String) -> Result<serde_json::Valu
 }
 
 pub(super) fn fig4(dir: &Path, report: &mut String) -> Result<serde_json::Value> {
-    let d = deck::parse_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &[])?;
+    let d = builtin_wing()?;
     let m = d.to_model()?;
     let tip = m
         .node_by_name("tip")
@@ -119,7 +119,7 @@ pub(super) fn fig4(dir: &Path, report: &mut String) -> Result<serde_json::Value>
         Vector3::z(),
         &loads,
         count,
-        &steady_params(&d),
+        &d.steady_params(),
     )?;
     for (load, e) in &sweep.failures {
         eprintln!("warning: Fig. 4 point at tip load {load} N failed: {e}");

@@ -5,34 +5,37 @@ use super::*;
 /// One variant of the tip-load flutter study (paper Figs. 5, 8 and 9).
 struct TipLoadVariant {
     label: &'static str,
-    overrides: Vec<String>,
+    /// How the variant changes the built-in wing deck.
+    edit: fn(&mut deck::Deck),
     paper: &'static [(f64, f64)],
 }
 
-/// Deck overrides that precurve the 16 m wing with constant curvature k2 [1/m] about b2
-/// (k2 > 0 bends it down, toward -b3): the tip key point moves to the end of the arc.
-fn precurved_wing(k2: f64) -> Vec<String> {
+/// Precurve the 16 m wing with constant curvature k2 [1/m] about b2 (k2 > 0 bends it down,
+/// toward -b3): the tip key point moves to the end of the arc.
+fn precurve_wing(d: &mut deck::Deck, k2: f64) {
     let l: f64 = 16.0;
     let (x, z) = ((k2 * l).sin() / k2, -(1.0 - (k2 * l).cos()) / k2);
-    vec![
-        format!("wing.curvature=[0.0, {k2:?}, 0.0]"),
-        "wing.tangent=[1.0, 0.0, 0.0]".into(),
-        format!("wing.length={l:?}"),
-        format!("points.tip=[{x:?}, 0.0, {z:?}]"),
-    ]
+    let wing = wing_member(d);
+    wing.curvature = [0.0, k2, 0.0];
+    wing.tangent = Some([1.0, 0.0, 0.0]);
+    wing.length = Some(l);
+    d.points.insert("tip".into(), [x, 0.0, z]);
 }
 
-/// The wing with a dead vertical tip load [N], root AoA 0, no gravity, deck overrides applied.
+/// The wing with a dead vertical tip load [N], root AoA 0, no gravity, edited by `edit`.
 fn tip_load_case(
     load: f64,
-    overrides: &[String],
+    edit: fn(&mut deck::Deck),
 ) -> Result<(flexwing::Model, flutter::StabilityParams)> {
-    let text = format!(
-        "{}\n[[point_loads]]\npoint = \"tip\"\nforce = [0.0, 0.0, {load:?}]\n",
-        deck::PATIL_WING
-    );
-    let d = deck::parse_str(&text, deck::PATIL_WING_NAME, overrides)?;
-    let mut steady = steady_params(&d);
+    let mut d = builtin_wing()?;
+    d.point_loads.push(deck::PointLoadInput {
+        point: "tip".into(),
+        force: [0.0, 0.0, load],
+        moment: [0.0; 3],
+        follower: false,
+    });
+    edit(&mut d);
+    let mut steady = d.steady_params();
     steady.load_steps = steady.load_steps.max(10);
     let params = flutter::StabilityParams {
         speeds: speeds(10.0, 40.0, 0.5),
@@ -55,22 +58,22 @@ pub(super) fn tip_load_flutter(
     let variants = [
         TipLoadVariant {
             label: "baseline (psi = 0, straight)",
-            overrides: Vec::new(),
+            edit: |_| {},
             paper: &FIG9_FLUTTER_VS_TIP_LOAD,
         },
         TipLoadVariant {
             label: "psi = +0.2",
-            overrides: vec!["wing.section.psi=0.2".into()],
+            edit: |d| wing_member(d).section.psi = Some(0.2),
             paper: &FIG8_FLUTTER_VS_TIP_LOAD_PSI_PLUS,
         },
         TipLoadVariant {
             label: "psi = -0.2",
-            overrides: vec!["wing.section.psi=-0.2".into()],
+            edit: |d| wing_member(d).section.psi = Some(-0.2),
             paper: &FIG8_FLUTTER_VS_TIP_LOAD_PSI_MINUS,
         },
         TipLoadVariant {
             label: "precurved, k2 = 0.018 1/m",
-            overrides: precurved_wing(0.018),
+            edit: |d| precurve_wing(d, 0.018),
             paper: &FIG9_FLUTTER_VS_TIP_LOAD_PRECURVED,
         },
     ];
@@ -83,7 +86,7 @@ pub(super) fn tip_load_flutter(
         .map(|&(v, load)| {
             faer::set_global_parallelism(faer::Par::Seq);
             let case = format!("{}, tip load {load} N", variants[v].label);
-            onset_of(&case, || tip_load_case(load, &variants[v].overrides))
+            onset_of(&case, || tip_load_case(load, variants[v].edit))
         })
         .collect();
     let problems: Vec<String> = runs.iter().filter_map(|r| r.note.clone()).collect();
@@ -275,7 +278,7 @@ pub(super) fn fig6(
         .map(|&load| {
             faer::set_global_parallelism(faer::Par::Seq);
             let case = format!("downward tip load {} N", -load);
-            onset_of(&case, || tip_load_case(load, &[]))
+            onset_of(&case, || tip_load_case(load, |_| {}))
         })
         .collect();
     let problems: Vec<String> = runs.iter().filter_map(|r| r.note.clone()).collect();

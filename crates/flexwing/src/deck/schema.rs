@@ -397,6 +397,17 @@ pub struct GravityInput {
     pub direction: [f64; 3],
 }
 
+impl GravityInput {
+    /// Standard gravity along -a3, on or off.
+    pub fn enabled(enabled: bool) -> Self {
+        Self {
+            enabled,
+            g: default_g(),
+            direction: default_gravity_direction(),
+        }
+    }
+}
+
 fn default_g() -> f64 {
     9.80665
 }
@@ -446,7 +457,8 @@ impl Default for SolverSettings {
 }
 
 /// `[flight]`: flight condition: air density (or altitude, ISA), speed, root angle of attack.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+/// The default (no density, no altitude) is not a valid table by itself: give one of them.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a [flight] table")]
 pub struct FlightSettings {
     /// Flight speed [m/s].
