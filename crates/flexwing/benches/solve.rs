@@ -108,5 +108,37 @@ fn bench_stability(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench_stability);
+criterion_group!(benches, bench, bench_stability, bench_time_step);
 criterion_main!(benches);
+
+/// One implicit-midpoint time step of the wing with airloads at 25 m/s (6 inflow states per
+/// element), from its steady state with the element centres pushed 1 cm times their span
+/// fraction up (a few Newton iterations), 8 and 1000 elements.
+fn bench_time_step(c: &mut Criterion) {
+    use flexwing::newton::NewtonParams;
+    use flexwing::transient::{Scheme, Transient};
+    faer::set_global_parallelism(faer::Par::Seq);
+    let mut g = c.benchmark_group("time_step");
+    g.sample_size(10);
+    for n in [8usize, 1000] {
+        let m = wing_deck(&[format!("wing.elements={n}"), "flight.speed=25".into()]);
+        let sys = System::new(&m).unwrap();
+        let mut x0 = static_solve::solve(&sys, &SteadyParams::default(), None)
+            .unwrap()
+            .x;
+        for e in 0..n {
+            x0[sys.layout().element(e).u() + 2] += 0.01 * (e as f64 + 0.5) / n as f64;
+        }
+        let march = Transient::new(&sys).unwrap();
+        let newton = NewtonParams::default();
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| {
+                let mut s = x0.clone();
+                march
+                    .step(0.0, &mut s, None, 0.005, Scheme::Theta(0.5), &newton)
+                    .unwrap()
+            })
+        });
+    }
+    g.finish();
+}

@@ -1,7 +1,7 @@
 //! Errors of the solvers. A solve that fails returns one of these, never a result.
 
 /// Why a solve failed.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, serde::Serialize)]
 pub enum SolveError {
     /// Newton did not reach the tolerance, even with load stepping.
     #[error(
@@ -33,7 +33,7 @@ pub enum SolveError {
 }
 
 /// Why a model cannot be turned into a system of equations.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error, serde::Serialize)]
 pub enum ModelError {
     #[error("the model has no elements")]
     Empty,

@@ -18,7 +18,7 @@ use crate::static_solve::{self, SteadyParams};
 use crate::system::{Inputs, System, SystemOptions};
 
 /// Settings of a stability sweep.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct StabilityParams {
     /// Flight speeds of the sweep [m/s], increasing, all > 0.
     pub speeds: Vec<f64>,
@@ -45,7 +45,7 @@ impl Default for StabilityParams {
 }
 
 /// The linearised state at one speed.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SpeedPoint {
     pub speed: f64,
     /// Eigenvalue of each tracked mode (Im >= 0) [1/s].
@@ -62,7 +62,7 @@ pub struct SpeedPoint {
 }
 
 /// Which instability.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum InstabilityKind {
     Flutter,
     Divergence,
@@ -70,7 +70,7 @@ pub enum InstabilityKind {
 
 /// A stability boundary: the speed where a root crosses into (onset) or out of (offset) the
 /// right half plane.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Crossing {
     pub kind: InstabilityKind,
     /// Tracked mode index (flutter) or None (divergence).
@@ -86,7 +86,7 @@ pub struct Crossing {
 }
 
 /// A tracked mode as it is in vacuo about the first steady state of the sweep.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct VacuumMode {
     /// Frequency [rad/s].
     pub frequency: f64,
@@ -104,7 +104,7 @@ impl VacuumMode {
 }
 
 /// Result of a sweep. Failed speeds are recorded and skipped.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct StabilityResult {
     /// In-vacuo frequencies of the tracked modes [rad/s] and their kinds.
     pub vacuum_modes: Vec<VacuumMode>,

@@ -9,7 +9,7 @@ use crate::error::SolveError;
 use crate::system::{Inputs, System};
 
 /// Dominant character of a beam mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
 pub enum ModeKind {
     /// Bending out of the chord plane (along b3).
     Flatwise,
@@ -50,7 +50,7 @@ pub fn describe_participation(participation: &[f64; 4]) -> String {
 }
 
 /// One vibration mode.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Mode {
     /// Eigenvalue s [1/s].
     pub eigenvalue: Complex64,

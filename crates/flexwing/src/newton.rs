@@ -28,10 +28,14 @@ pub trait Problem {
     fn max_step_fraction(&self, _x: &[f64], _dx: &[f64]) -> f64 {
         1.0
     }
+    /// Name of unknown `i` for error messages. Default: "unknown i".
+    fn unknown_name(&self, i: usize) -> String {
+        format!("unknown {i}")
+    }
 }
 
 /// Newton parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct NewtonParams {
     /// Convergence: max-norm of the scaled residual below this. Default: 1e-10 (theory §6).
     pub tolerance: f64,
@@ -52,7 +56,7 @@ impl Default for NewtonParams {
 }
 
 /// What a converged Newton solve did.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct NewtonReport {
     /// Iterations (Jacobian factorisations) used.
     pub iterations: usize,
@@ -252,9 +256,12 @@ pub fn solve<P: Problem>(
             dx[(i, 0)] = -r[i];
         }
         lu.solve_in_place(dx.as_mut());
-        if (0..n).any(|i| !dx[(i, 0)].is_finite()) {
+        if let Some(i) = (0..n).find(|&i| !dx[(i, 0)].is_finite()) {
             return Err(SolveError::SingularJacobian {
-                detail: "the Newton step is not finite".into(),
+                detail: format!(
+                    "the Newton step is not finite, first at {}",
+                    problem.unknown_name(i)
+                ),
             });
         }
         // Backtracking (Armijo) on the 2-norm of the residual; convergence is judged on the max-norm.

@@ -6,7 +6,7 @@ use crate::newton::{self, NewtonParams, Problem, SparseStructure};
 use crate::system::{Inputs, System};
 
 /// Steady-state solver settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SteadyParams {
     pub newton: NewtonParams,
     /// Equal load increments to reach the full load. Default: 1.
@@ -26,7 +26,7 @@ impl Default for SteadyParams {
 }
 
 /// A converged steady state.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SteadySolution {
     /// Scaled state vector (see [`System`]).
     pub x: Vec<f64>,
@@ -60,6 +60,9 @@ impl<'a> SteadyProblem<'a> {
 impl Problem for SteadyProblem<'_> {
     fn len(&self) -> usize {
         self.system.len()
+    }
+    fn unknown_name(&self, i: usize) -> String {
+        self.system.unknown_name(i)
     }
     fn pattern(&self) -> &[(usize, usize)] {
         self.system.pattern_a()

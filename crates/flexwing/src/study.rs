@@ -12,7 +12,7 @@ use crate::system::{System, SystemOptions};
 /// Closed-form in-vacuo frequencies of a uniform cantilever [rad/s] (theory.md §11.1):
 /// Euler-Bernoulli bending, omega = (beta_n L)^2 sqrt(EI / (mu L^4)), and St-Venant torsion,
 /// omega = pi / (2L) sqrt(GJ / i11).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CantileverFrequencies {
     pub flatwise: [f64; 3],
     pub torsion: f64,
@@ -89,7 +89,7 @@ pub fn undeformed_frequencies(
 }
 
 /// One point of a tip-load sweep (Fig. 4).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TipLoadPoint {
     /// Tip load [N].
     pub load: f64,
@@ -105,7 +105,7 @@ pub struct TipLoadPoint {
 }
 
 /// Result of a sweep: computed points, and the loads that failed with why.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TipLoadSweep {
     pub points: Vec<TipLoadPoint>,
     pub failures: Vec<(f64, SolveError)>,

@@ -19,7 +19,7 @@ use crate::newton::{self, NewtonParams, Problem, SparseStructure};
 use crate::system::{Inputs, System};
 
 /// Settings of a time march.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct TransientParams {
     /// Time step [s]. Take 20-40 steps per period of the fastest mode of interest (§8).
     pub dt: f64,
@@ -43,7 +43,7 @@ impl Default for TransientParams {
 }
 
 /// How a step turns the unknowns into the state and rates at which the residual is enforced.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub enum Scheme {
     /// Residual at q_n + θ (q_{n+1} − q_n) with rates (q_{n+1} − q_n)/Δt; algebraic unknowns take
     /// their value at that point. θ = 1/2 is the midpoint rule of §8 (second order, no numerical
@@ -58,7 +58,7 @@ pub enum Scheme {
 }
 
 /// How a march ended. The states already computed are kept either way.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TransientReport {
     /// Steps completed.
     pub steps: usize,
@@ -153,6 +153,9 @@ impl StepProblem<'_> {
 impl Problem for StepProblem<'_> {
     fn len(&self) -> usize {
         self.system.len()
+    }
+    fn unknown_name(&self, i: usize) -> String {
+        self.system.unknown_name(i)
     }
     fn pattern(&self) -> &[(usize, usize)] {
         self.pattern

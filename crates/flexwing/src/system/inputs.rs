@@ -10,7 +10,7 @@ use nalgebra::Vector3;
 
 /// The flight condition: motion of frame a relative to the air at rest (theory.md §1.4, §2.5, §6),
 /// the air density and gravity, all in a-components.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct FlightCondition {
     /// Velocity of the origin of frame a [m/s] (a2 forward for the wings of theory.md §6).
     pub velocity: Vector3<f64>,
@@ -45,7 +45,7 @@ impl FlightCondition {
 }
 
 /// All inputs of one residual evaluation.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Inputs {
     /// Time [s] (0 for a steady state).
     pub time: f64,

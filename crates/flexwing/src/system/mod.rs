@@ -53,7 +53,7 @@ pub struct System {
 }
 
 /// Physical (unscaled) unknowns of one element.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ElementState {
     pub u: Vector3<f64>,
     pub theta: Vector3<f64>,
@@ -65,7 +65,7 @@ pub struct ElementState {
 
 /// Physical unknowns of one node: displacement and rotation parameters (free node),
 /// or support reactions (clamped node; then u and theta are the prescribed zeros).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct NodeState {
     pub u: Vector3<f64>,
     pub theta: Vector3<f64>,
@@ -80,7 +80,7 @@ fn blocks3(m: &nalgebra::Matrix6<f64>) -> [Matrix3<f64>; 4] {
 }
 
 /// Discretisation choices that are not part of the physical model.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct SystemOptions {
     /// Add the mesh-dependent flexibility ΔL²/12 · S_bending to each element's transverse-shear
     /// flexibility (S33 += ΔL² S55/12, S22 += ΔL² S66/12).
