@@ -148,9 +148,10 @@ fn a_tip_spring_carries_its_exact_share_of_a_tip_load() {
     }
 }
 
-/// First root βL of the clamped beam with a tip spring: with W = A (cosh βx − cos βx)
-/// + B (sinh βx − sin βx) (clamped at x = 0), W''(L) = 0 and EI W'''(L) = k W(L) give a 2x2
-/// determinant; bisection between the free (1.875) and pinned (3.927) tip roots.
+/// First root βL of the clamped beam with a tip spring. The mode shape
+/// W = A (cosh βx − cos βx) + B (sinh βx − sin βx) is clamped at x = 0; W''(L) = 0 and
+/// EI W'''(L) = k W(L) give a 2x2 determinant, bisected between the free (1.875) and pinned
+/// (3.927) tip roots.
 fn tip_spring_root(k: f64) -> f64 {
     let det = |bl: f64| {
         let b = bl / L;
