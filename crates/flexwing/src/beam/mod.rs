@@ -120,11 +120,13 @@ impl Component for BeamElement {
                 }
             }
         }
-        for &(rg, cg) in PATTERN_XDOT.iter() {
-            for i in 0..3 {
-                let row = self.global_row(3 * rg + i);
-                for j in 0..3 {
-                    jac.dxdot(row, o + 3 * cg + j, jb[(3 * rg + i, 3 * cg + j)]);
+        if jac.wants_dxdot() {
+            for &(rg, cg) in PATTERN_XDOT.iter() {
+                for i in 0..3 {
+                    let row = self.global_row(3 * rg + i);
+                    for j in 0..3 {
+                        jac.dxdot(row, o + 3 * cg + j, jb[(3 * rg + i, 3 * cg + j)]);
+                    }
                 }
             }
         }

@@ -175,15 +175,17 @@ impl LayoutBuilder {
             // Equilibrium rows in units of s_F; reactions carried as x = X / s_F.
             let cols = [if is_clamped { force_scale } else { 1.0 }; 6];
             let rows = [1.0 / force_scale; 6];
-            let (kind, block): (_, fn(usize) -> NodeBlock) = if is_clamped {
-                (BlockKind::ClampedNode(j), |offset| NodeBlock::Clamped {
-                    offset,
-                })
+            let kind = if is_clamped {
+                BlockKind::ClampedNode(j)
             } else {
-                (BlockKind::FreeNode(j), |offset| NodeBlock::Free { offset })
+                BlockKind::FreeNode(j)
             };
-            let r = b.push(kind, &cols, &rows);
-            b.layout.nodes.push(block(r.start));
+            let offset = b.push(kind, &cols, &rows).start;
+            b.layout.nodes.push(if is_clamped {
+                NodeBlock::Clamped { offset }
+            } else {
+                NodeBlock::Free { offset }
+            });
         }
         b
     }
@@ -358,15 +360,38 @@ impl StateLayout {
     pub fn embed<T: Copy + Default>(&self, from: &StateLayout, v: &[T]) -> Vec<T> {
         let mut out = vec![T::default(); self.len()];
         for b in &from.blocks {
-            if let Some(t) = self
-                .blocks
-                .iter()
-                .find(|t| t.kind == b.kind && t.range.len() == b.range.len())
-            {
-                out[t.range.clone()].copy_from_slice(&v[b.range.clone()]);
+            if let Some(t) = self.find(&b.kind).filter(|t| t.len() == b.range.len()) {
+                out[t].copy_from_slice(&v[b.range.clone()]);
             }
         }
         out
+    }
+
+    /// The range of the block of this kind, if the layout has one: direct look-ups for the
+    /// element, node and inflow blocks, a search only among the other blocks.
+    fn find(&self, kind: &BlockKind) -> Option<Range<usize>> {
+        let node = |j: usize, clamped: bool| {
+            self.nodes
+                .get(j)
+                .filter(|n| n.is_clamped() == clamped)
+                .map(|n| n.range())
+        };
+        match *kind {
+            BlockKind::Element(e) => self.elements.get(e).map(|b| b.range()),
+            BlockKind::FreeNode(j) => node(j, false),
+            BlockKind::ClampedNode(j) => node(j, true),
+            BlockKind::Inflow(e) => self
+                .inflow
+                .get(e)
+                .copied()
+                .flatten()
+                .map(|b| self.blocks[b].range.clone()),
+            BlockKind::Other { .. } => self
+                .blocks
+                .iter()
+                .find(|t| t.kind == *kind)
+                .map(|t| t.range.clone()),
+        }
     }
 }
 
@@ -405,5 +430,8 @@ mod tests {
         let w = l.embed(&plain, &v);
         assert_eq!(&w[..54], &v[..]);
         assert!(w[54..].iter().all(|&x| x == 0.0));
+        // And back: the inflow and added states are dropped (a steady state with airloads handed to
+        // the in-vacuo system).
+        assert_eq!(plain.embed(&l, &w), v);
     }
 }

@@ -177,13 +177,15 @@ impl System {
         if !model.nodes.iter().any(|n| n.support == Support::Clamped) {
             return Err(ModelError::NoSupport);
         }
+        let bad_node = |what: String, node: usize| ModelError::BadNode {
+            what,
+            node,
+            count: nn,
+        };
+        // Element node indices first: the connectivity indexes by them.
         for (e, el) in model.elements.iter().enumerate() {
             if let Some(&n) = el.nodes.iter().find(|&&n| n >= nn) {
-                return Err(ModelError::BadNode {
-                    what: format!("element {e}"),
-                    node: n,
-                    count: nn,
-                });
+                return Err(bad_node(format!("element {e}"), n));
             }
         }
         let conn = model.node_connectivity();
@@ -192,11 +194,6 @@ impl System {
                 return Err(ModelError::IsolatedNode { node: j });
             }
         }
-        let bad_node = |what: String, node: usize| ModelError::BadNode {
-            what,
-            node,
-            count: nn,
-        };
         // Element masses, with lumped masses smeared into an adjacent element (§3.4).
         let mut masses: Vec<nalgebra::Matrix6<f64>> =
             model.elements.iter().map(|e| e.section.mass).collect();
@@ -218,11 +215,6 @@ impl System {
         }
         let mut elements = Vec::with_capacity(ne);
         for (e, el) in model.elements.iter().enumerate() {
-            for &n in &el.nodes {
-                if n >= nn {
-                    return Err(bad_node(format!("element {e}"), n));
-                }
-            }
             if !(el.length > 0.0 && el.length.is_finite()) {
                 return Err(ModelError::BadElement {
                     element: e,
@@ -347,6 +339,7 @@ impl System {
             let [a, b] = model.elements[e].nodes;
             [l.node(a), l.node(b)]
         };
+        let has_aerodynamics = aero.iter().any(Option::is_some);
         let mut components: Vec<Box<dyn DynComponent>> = Vec::with_capacity(2 * ne + nn);
         for (e, k) in elements.iter().enumerate() {
             let l = builder.layout();
@@ -373,7 +366,6 @@ impl System {
                 load,
             )));
         }
-        let has_aerodynamics = components.len() > ne + nn;
         components.extend(extra);
         for c in &mut components {
             c.declare(&mut builder)?;
