@@ -6,8 +6,9 @@
 Without OUT_DIR the script builds and runs `cargo run --release -- reproduce --out <tmp>` first.
 REPORT.md must agree with the baseline to the printed digits (every line identical). The CSV
 files carry full precision; their numbers must agree to 1e-9 relative, or to 1e-9 of the largest
-value of their column (round-off noise of quantities that are zero in exact arithmetic, such as
-the imaginary part of a real root). Exit status 0 when everything agrees, 1 otherwise.
+value of their column, or to 1e-9 of the modulus of the complex number a `_re`/`_im` column pair
+holds (round-off noise of quantities that are zero in exact arithmetic, such as the imaginary
+part of a real root). Exit status 0 when everything agrees, 1 otherwise.
 
 The baseline (scripts/reproduce-baseline/) is the output of the commit that introduced it; a
 change that is meant to alter results regenerates it and says why in its commit message.
@@ -29,6 +30,20 @@ def as_float(s):
         return float(s)
     except ValueError:
         return None
+
+
+def pair_modulus(header, row, j):
+    """|re + i im| of the complex number whose part column j holds (columns named X_re, X_im),
+    else 0: a part that is zero in exact arithmetic (the imaginary part of a real root) is
+    round-off relative to the eigenvalue, not to its own size."""
+    name = header[j] if j < len(header) else ""
+    for mine, other in (("_re", "_im"), ("_im", "_re")):
+        if name.endswith(mine) and name[: -len(mine)] + other in header:
+            k = header.index(name[: -len(mine)] + other)
+            a, b = as_float(row[j]), as_float(row[k]) if k < len(row) else None
+            if a is not None and b is not None and math.isfinite(a) and math.isfinite(b):
+                return math.hypot(a, b)
+    return 0.0
 
 
 def compare_csv(name, base_path, new_path):
@@ -58,7 +73,7 @@ def compare_csv(name, base_path, new_path):
                 if sb != sn:
                     problems.append(f"{name}:{i + 1}:{j + 1}: {sn!r}, baseline {sb!r}")
                 continue
-            tol = REL * max(abs(vb), abs(vn), col_max[j])
+            tol = REL * max(abs(vb), abs(vn), col_max[j], pair_modulus(base[0], rb, j))
             if abs(vb - vn) > tol:
                 problems.append(f"{name}:{i + 1}:{j + 1}: {sn}, baseline {sb}")
     return problems

@@ -6,6 +6,7 @@ use anyhow::{Context, Result};
 use flexwing::deck::{self, Deck};
 use flexwing::model::Model;
 use flexwing::modes::{self, Mode};
+use flexwing::report::{ModeReport, StaticReport};
 use flexwing::static_solve::{self, SteadySolution};
 use flexwing::system::System;
 use serde_json::json;
@@ -162,31 +163,10 @@ pub fn run_static(args: &StaticArgs) -> Result<()> {
         .enumerate()
         .filter_map(|(j, n)| n.name.clone().map(|nm| (nm, j)))
         .collect();
-    let reactions: Vec<_> = (0..l.system.n_nodes())
-        .filter(|&j| l.system.is_clamped(j))
-        .map(|j| {
-            let s = l.system.node_state(&sol.x, j);
-            json!({"node": j, "name": l.model.nodes[j].name, "force": s.reaction_force.as_slice(), "moment": s.reaction_moment.as_slice()})
-        })
-        .collect();
     if args.deck.json {
-        let points: Vec<_> = tips
-            .iter()
-            .map(|(nm, j)| {
-                let s = l.system.node_state(&sol.x, *j);
-                json!({"point": nm, "node": j, "displacement": s.u.as_slice(), "rotation_parameters": s.theta.as_slice()})
-            })
-            .collect();
-        let out = json!({
-            "deck": l.deck.file_name(),
-            "converged": true,
-            "iterations": sol.iterations,
-            "residual_norm": sol.residual_norm,
-            "load_path": sol.load_path,
-            "points": points,
-            "reactions": reactions,
-            "output_folder": dir,
-        });
+        let mut out = serde_json::to_value(StaticReport::new(&l.model, &l.system, &sol))?;
+        out["deck"] = json!(l.deck.file_name());
+        out["output_folder"] = json!(dir);
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!("{} ({})", l.model.title, l.deck.file_name());
@@ -254,23 +234,7 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
     let dir = out_dir(&args.deck.out, "modes")?;
     write_modes(&dir, &l, &ms)?;
     if args.deck.json {
-        let list: Vec<_> = ms
-            .iter()
-            .enumerate()
-            .map(|(k, m)| {
-                json!({
-                    "mode": k + 1,
-                    "frequency_rad_s": m.frequency,
-                    "frequency_hz": m.frequency / (2.0 * std::f64::consts::PI),
-                    "eigenvalue": [m.eigenvalue.re, m.eigenvalue.im],
-                    "damping_ratio": -m.eigenvalue.re / m.eigenvalue.norm(),
-                    "kind": m.kind.name(),
-                    "description": modes::describe_participation(&m.participation),
-                    "participation": {"flatwise": m.participation[0], "edgewise": m.participation[1], "torsion": m.participation[2], "axial": m.participation[3]},
-                })
-            })
-            .collect();
-        let out = json!({"deck": l.deck.file_name(), "about": state, "unknowns": l.system.len(), "modes": list, "output_folder": dir});
+        let out = json!({"deck": l.deck.file_name(), "about": state, "unknowns": l.system.len(), "modes": ModeReport::list(&ms), "output_folder": dir});
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!(

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use flexwing::flutter::{self, InstabilityKind, StabilityParams, StabilityResult};
+use flexwing::report::StabilityReport;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
@@ -109,28 +110,11 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     Ok(())
 }
 
-/// JSON of a sweep: crossings, tracked modes, points.
+/// JSON of a sweep: the library's [`StabilityReport`] and the output folder.
 pub fn result_json(r: &StabilityResult, dir: &Path) -> serde_json::Value {
-    json!({
-        "vacuum_modes": r.vacuum_modes.iter().map(|m| json!({"frequency_rad_s": m.frequency, "kind": m.kind.name(), "description": m.describe(), "participation": {"flatwise": m.participation[0], "edgewise": m.participation[1], "torsion": m.participation[2], "axial": m.participation[3]}})).collect::<Vec<_>>(),
-        "crossings": r.crossings.iter().map(|c| json!({
-            "kind": match c.kind { InstabilityKind::Flutter => "flutter", InstabilityKind::Divergence => "divergence" },
-            "mode": c.mode.map(|m| m + 1),
-            "onset": c.onset,
-            "speed_m_s": c.speed,
-            "frequency_rad_s": c.frequency,
-            "refined": c.refined,
-        })).collect::<Vec<_>>(),
-        "points": r.points.iter().map(|p| json!({
-            "speed": p.speed,
-            "eigenvalues": p.eigenvalues.iter().map(|s| [s.re, s.im]).collect::<Vec<_>>(),
-            "real_root": p.real_root,
-            "max_displacement": p.max_displacement,
-            "max_element_displacement": p.max_element_displacement,
-        })).collect::<Vec<_>>(),
-        "failures": r.failures.iter().map(|(u, e)| json!({"speed": u, "error": e.to_string()})).collect::<Vec<_>>(),
-        "output_folder": dir,
-    })
+    let mut v = serde_json::to_value(StabilityReport::from(r)).expect("a report serialises");
+    v["output_folder"] = json!(dir);
+    v
 }
 
 /// Markdown table of the stability boundaries.

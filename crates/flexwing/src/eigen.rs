@@ -8,15 +8,13 @@
 //! (`shared/docs/rust-deps.md` §2-3).
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::solvers::SolveCore;
 use faer::matrix_free::LinOp;
 use faer::prelude::*;
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
+use faer::sparse::SparseColMat;
 use num_complex::Complex64;
 
 use crate::error::SolveError;
-use crate::newton::SparseStructure;
+use crate::newton::{Factorization, SparseStructure};
 use crate::system::{Inputs, System};
 
 /// Sparsity structure shared by every pencil of one system: the patterns of A and B, their
@@ -25,33 +23,24 @@ use crate::system::{Inputs, System};
 pub struct PencilStructure {
     a: SparseStructure,
     b: SparseStructure,
-    /// Union pattern (A entries then B entries) for A + σB.
-    shifted: SymbolicSparseColMat<usize>,
-    shifted_argsort: Argsort<usize>,
-    shifted_lu: SymbolicLu<usize>,
+    /// Union pattern (A entries then B entries) for A + σB, with its symbolic LU.
+    shifted: SparseStructure,
 }
 
 impl PencilStructure {
     /// Analyse the Jacobian patterns of a system.
     pub fn new(system: &System) -> Result<Self, SolveError> {
         let n = system.len();
-        let pairs: Vec<Pair<usize, usize>> = system
+        let union: Vec<(usize, usize)> = system
             .pattern_a()
             .iter()
             .chain(system.pattern_b())
-            .map(|&(r, c)| Pair::new(r, c))
+            .copied()
             .collect();
-        let (shifted, shifted_argsort) =
-            SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
-                .map_err(|e| SolveError::Eigen(format!("bad pattern: {e:?}")))?;
-        let shifted_lu = SymbolicLu::try_new(shifted.as_ref())
-            .map_err(|e| SolveError::Eigen(format!("symbolic LU: {e:?}")))?;
         Ok(Self {
             a: SparseStructure::new(n, system.pattern_a())?,
             b: SparseStructure::new(n, system.pattern_b())?,
-            shifted,
-            shifted_argsort,
-            shifted_lu,
+            shifted: SparseStructure::new(n, &union)?,
         })
     }
 }
@@ -59,7 +48,10 @@ impl PencilStructure {
 /// The linearised system at a state: A = dR/dx and B = dR/dxdot (scaled).
 #[derive(Debug, Clone)]
 pub struct Pencil {
+    /// A = dR/dx in scaled unknowns and rows (§3.8), the kinematic rows without their
+    /// element-length weight.
     pub a: SparseColMat<usize, f64>,
+    /// B = dR/dxdot, scaled like `a`; singular (algebraic unknowns have no rate terms).
     pub b: SparseColMat<usize, f64>,
     a_vals: Vec<f64>,
     b_vals: Vec<f64>,
@@ -120,12 +112,13 @@ impl Pencil {
         })
     }
 
+    /// Dimension n of the pencil (number of unknowns of the system).
     pub fn n(&self) -> usize {
         self.a.nrows()
     }
 
     /// Sparse LU of A + shift B (complex).
-    fn shifted_lu(&self, shift: Complex64) -> Result<Lu<usize, Complex64>, SolveError> {
+    fn shifted_lu(&self, shift: Complex64) -> Result<Factorization<Complex64>, SolveError> {
         let st = &self.structure;
         let vals: Vec<Complex64> = self
             .a_vals
@@ -133,11 +126,9 @@ impl Pencil {
             .map(|&v| Complex64::new(v, 0.0))
             .chain(self.b_vals.iter().map(|&v| shift * v))
             .collect();
-        let m = SparseColMat::new_from_argsort(st.shifted.clone(), &st.shifted_argsort, &vals)
-            .map_err(|e| SolveError::Eigen(format!("{e:?}")))?;
-        let lu = Lu::try_new_with_symbolic(st.shifted_lu.clone(), m.as_ref()).map_err(|e| {
+        let lu = st.shifted.factor(&vals).map_err(|e| {
             SolveError::Eigen(format!(
-                "the shifted matrix A + sB at s = {shift} is singular ({e:?})"
+                "the shifted matrix A + sB at s = {shift} is singular ({e})"
             ))
         })?;
         // faer may factor a numerically singular matrix without complaint and produce NaN in
@@ -145,7 +136,7 @@ impl Pencil {
         let mut probe = Mat::<Complex64>::from_fn(self.n(), 1, |i, _| {
             Complex64::new(1.0 + (i % 7) as f64, 0.0)
         });
-        lu.solve_in_place_with_conj(faer::Conj::No, probe.as_mut());
+        lu.solve_in_place(probe.as_mut());
         if (0..self.n()).any(|i| !probe[(i, 0)].re.is_finite() || !probe[(i, 0)].im.is_finite()) {
             return Err(SolveError::Eigen(format!(
                 "the shifted matrix A + sB at s = {shift} is singular"
@@ -177,7 +168,7 @@ impl Eigenpair {
 
 #[derive(Debug)]
 struct ShiftInvert {
-    lu: Lu<usize, Complex64>,
+    lu: Factorization<Complex64>,
     b: SparseColMat<usize, Complex64>,
     n: usize,
 }
@@ -208,7 +199,7 @@ impl LinOp<Complex64> for ShiftInvert {
             Complex64::new(-1.0, 0.0),
             par,
         );
-        self.lu.solve_in_place_with_conj(faer::Conj::No, out);
+        self.lu.solve_in_place(out);
     }
     fn conj_apply(
         &self,
@@ -415,7 +406,7 @@ pub fn inverse_iteration(
             Complex64::new(-1.0, 0.0),
             Par::Seq,
         );
-        lu.solve_in_place_with_conj(faer::Conj::No, y.as_mut());
+        lu.solve_in_place(y.as_mut());
         // Rayleigh-type estimate nu = x^H y (x has unit norm).
         nu = (0..n).map(|i| x[(i, 0)].conj() * y[(i, 0)]).sum();
         let res: f64 = (0..n)

@@ -10,17 +10,28 @@ pub enum SolveError {
         load_note(*.load_factor)
     )]
     NotConverged {
+        /// Newton iterations spent (summed over all load steps of a load-stepped solve).
         iterations: usize,
+        /// Max-norm of the scaled residual (theory.md §3.8) when the solve gave up.
         residual_norm: f64,
+        /// Max-norm tolerance on the scaled residual that was not met.
         tolerance: f64,
+        /// Last load factor λ that converged (1 = full load); NaN where there is no load
+        /// stepping (a single Newton solve, a time step).
         load_factor: f64,
     },
     /// The Jacobian could not be factorised.
     #[error("the Jacobian is singular ({detail}); the structure may be unconstrained or at a limit point")]
-    SingularJacobian { detail: String },
+    SingularJacobian {
+        /// What failed (factorisation message or the first unknown with a non-finite step).
+        detail: String,
+    },
     /// The residual became NaN or infinite.
     #[error("the residual is not finite (NaN or infinity) at load factor {load_factor:.4}")]
-    NotFinite { load_factor: f64 },
+    NotFinite {
+        /// Load factor λ at which the residual was evaluated; NaN where there is no load stepping.
+        load_factor: f64,
+    },
     /// The eigen-solver failed.
     #[error("eigenvalue solve failed: {0}")]
     Eigen(String),
@@ -35,22 +46,38 @@ pub enum SolveError {
 /// Why a model cannot be turned into a system of equations.
 #[derive(Debug, Clone, PartialEq, thiserror::Error, serde::Serialize)]
 pub enum ModelError {
+    /// The model has no beam elements.
     #[error("the model has no elements")]
     Empty,
+    /// No node is clamped to frame a: the structure would have free rigid-body motion.
     #[error(
         "no node is clamped: the structure is free-floating (free flight needs the aircraft model)"
     )]
     NoSupport,
+    /// An item refers to a node index that does not exist.
     #[error("{what} refers to node {node}, but the model has {count} nodes")]
     BadNode {
+        /// The referring item, e.g. "element 3" or "point load 0".
         what: String,
+        /// The node index it refers to.
         node: usize,
+        /// Number of nodes in the model.
         count: usize,
     },
+    /// A node is not an end of any element.
     #[error("node {node} is not connected to any element")]
-    IsolatedNode { node: usize },
+    IsolatedNode {
+        /// Index of the unconnected node.
+        node: usize,
+    },
+    /// An element (or an item attached to it) is invalid.
     #[error("element {element}: {reason}")]
-    BadElement { element: usize, reason: String },
+    BadElement {
+        /// Index of the element.
+        element: usize,
+        /// What is wrong with it (length, mass matrix, airfoil data, a missing element, ...).
+        reason: String,
+    },
 }
 
 /// "; reached load factor x of 1" for load-stepped solves, nothing where there is no load factor

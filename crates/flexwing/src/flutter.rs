@@ -29,6 +29,8 @@ pub struct StabilityParams {
     pub linear: bool,
     /// Speed tolerance of the refined flutter and divergence speeds [m/s]. Default: 0.01.
     pub speed_tolerance: f64,
+    /// Settings of the steady (Newton) solve at each speed; continuation from the previous speed
+    /// uses a single load step.
     pub steady: SteadyParams,
 }
 
@@ -47,6 +49,7 @@ impl Default for StabilityParams {
 /// The linearised state at one speed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SpeedPoint {
+    /// Flight speed |v_a| [m/s].
     pub speed: f64,
     /// Eigenvalue of each tracked mode (Im >= 0) [1/s].
     pub eigenvalues: Vec<Complex64>,
@@ -64,7 +67,9 @@ pub struct SpeedPoint {
 /// Which instability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum InstabilityKind {
+    /// Dynamic instability: a tracked complex pair crosses Re s = 0 (Hopf, §7.4).
     Flutter,
+    /// Static instability: a real eigenvalue crosses zero (§7.4).
     Divergence,
 }
 
@@ -72,6 +77,7 @@ pub enum InstabilityKind {
 /// right half plane.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Crossing {
+    /// Flutter or divergence.
     pub kind: InstabilityKind,
     /// Tracked mode index (flutter) or None (divergence).
     pub mode: Option<usize>,
@@ -108,8 +114,11 @@ impl VacuumMode {
 pub struct StabilityResult {
     /// In-vacuo frequencies of the tracked modes [rad/s] and their kinds.
     pub vacuum_modes: Vec<VacuumMode>,
+    /// Eigenvalues and steady deflections at each speed that succeeded, in sweep order.
     pub points: Vec<SpeedPoint>,
+    /// Flutter and divergence onsets and offsets found, sorted by speed.
     pub crossings: Vec<Crossing>,
+    /// Speeds [m/s] whose steady or eigenvalue solve failed, with the error.
     pub failures: Vec<(f64, SolveError)>,
 }
 

@@ -26,9 +26,11 @@
 //! - Frames: `a` is the global (assembly) frame, `b` the undeformed section frame, `B` the
 //!   deformed one. `C^{ab}` maps b-components to a-components. Displacements and rotation
 //!   parameters are in a; internal forces, moments, velocities and momenta in B.
-//! - Rotations are Wiener-Milenkovic parameters with the continuous rescaling of eq. §1.3 option 2,
-//!   valid for any rotation angle.
+//! - Rotations are Wiener-Milenkovic parameters, switched to their other chart past
+//!   [`rotation::CHART_SWITCH`] (§1.3), valid for any rotation about any axes.
 //! - The library never prints and never touches files except `deck::load_file`.
+
+#![warn(missing_docs)]
 
 pub mod aero;
 pub mod beam;
@@ -37,6 +39,7 @@ pub mod error;
 pub mod flutter;
 pub mod model;
 pub mod presets;
+pub mod report;
 pub mod rotation;
 pub mod scalar;
 pub mod section;

@@ -24,6 +24,7 @@ pub struct Node {
     pub name: Option<String>,
     /// Undeformed position in frame a [m].
     pub position: Vector3<f64>,
+    /// Boundary condition: free (unknown û, θ̂) or clamped (unknown reactions), §3.5.
     pub support: Support,
 }
 
@@ -38,6 +39,7 @@ pub struct Element {
     pub midpoint: Vector3<f64>,
     /// Undeformed section frame C^ab at the midpoint: columns b1, b2, b3 in a-components.
     pub c_ab: Matrix3<f64>,
+    /// Cross-sectional flexibility and mass matrix (b-components), constant over the element.
     pub section: Section,
     /// Index of the member this element belongs to.
     pub member: usize,
@@ -89,6 +91,7 @@ pub enum SuctionUpwash {
 /// A named member: a chain of elements.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Member {
+    /// Member name (the deck's `[members.NAME]` key).
     pub name: String,
     /// Element indices, from the member's first key point to its last.
     pub elements: std::ops::Range<usize>,
@@ -99,6 +102,7 @@ pub struct Member {
 /// A concentrated load at a node.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PointLoad {
+    /// Index of the loaded node.
     pub node: usize,
     /// Force [N]: a-components if dead, deformed-section (B) components if follower.
     pub force: Vector3<f64>,
@@ -111,17 +115,20 @@ pub struct PointLoad {
 /// A distributed load per unit length, constant over one element (§3.4).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DistributedLoad {
+    /// Index of the loaded element.
     pub element: usize,
     /// Force per length [N/m]: a-components if dead, B-components if follower.
     pub force: Vector3<f64>,
     /// Moment per length [N], same frame as `force`.
     pub moment: Vector3<f64>,
+    /// Follower loads are given in B and rotate with the deformed section (f_a = T f_B, §3.4).
     pub follower: bool,
 }
 
 /// A rigid lumped mass attached to a node, smeared into an adjacent element (§3.4).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LumpedMass {
+    /// Index of the node it is attached to.
     pub node: usize,
     /// Mass [kg].
     pub mass: f64,
@@ -143,15 +150,23 @@ pub struct FrameMotion {
 /// The complete structural model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
+    /// Free-form title (from the deck).
     pub title: String,
+    /// Mesh nodes, indexed by the elements, loads and lumped masses.
     pub nodes: Vec<Node>,
+    /// Beam elements; each member's elements are contiguous.
     pub elements: Vec<Element>,
+    /// Named members (chains of elements).
     pub members: Vec<Member>,
+    /// Concentrated nodal loads F*, M* (§3.5).
     pub point_loads: Vec<PointLoad>,
+    /// Element-wise constant distributed loads f, m (§3.4).
     pub distributed_loads: Vec<DistributedLoad>,
+    /// Rigid lumped masses (payload), smeared into adjacent elements (§3.4).
     pub lumped_masses: Vec<LumpedMass>,
     /// Gravity vector g_a in frame a [m/s^2]; zero when gravity is off.
     pub gravity: Vector3<f64>,
+    /// Velocity v_a and angular velocity ω_a of frame a (a-components).
     pub frame: FrameMotion,
     /// Air density [kg/m^3] for the lifting elements (0 when there is no air).
     pub air_density: f64,

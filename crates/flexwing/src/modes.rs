@@ -22,6 +22,7 @@ pub enum ModeKind {
 }
 
 impl ModeKind {
+    /// Lower-case name, e.g. "flatwise" (used in mode descriptions).
     pub fn name(self) -> &'static str {
         match self {
             Self::Flatwise => "flatwise",
@@ -56,6 +57,7 @@ pub struct Mode {
     pub eigenvalue: Complex64,
     /// Damped frequency Im(s) [rad/s].
     pub frequency: f64,
+    /// Dominant kind: the largest entry of `participation`.
     pub kind: ModeKind,
     /// Fractions of the modal "energy" in flatwise, edgewise, torsion, axial motion (sum 1).
     pub participation: [f64; 4],

@@ -5,6 +5,7 @@ use std::sync::Arc;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::{lu, SupernodalThreshold};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
+use faer::traits::ComplexField;
 use faer::Par;
 
 use crate::error::SolveError;
@@ -27,6 +28,12 @@ pub trait Problem {
     /// unknowns that make the problem strongly nonlinear, e.g. rotations). Default: 1.
     fn max_step_fraction(&self, _x: &[f64], _dx: &[f64]) -> f64 {
         1.0
+    }
+    /// Move the unknowns to an equivalent representation after an accepted update (e.g. rotation
+    /// parameters to their other chart, [`crate::system::System::switch_charts`]); return true if
+    /// anything changed, so that the residual is evaluated again. Default: nothing to do.
+    fn retract(&self, _x: &mut [f64]) -> bool {
+        false
     }
     /// Name of unknown `i` for error messages. Default: "unknown i".
     fn unknown_name(&self, i: usize) -> String {
@@ -87,21 +94,21 @@ pub struct SparseStructure {
     lu: Arc<lu::SymbolicLu<usize>>,
 }
 
-/// A numeric sparse LU factorisation of a matrix with a [`SparseStructure`]'s pattern.
+/// A numeric sparse LU factorisation of a matrix with a [`SparseStructure`]'s pattern, real
+/// (Newton) or complex (shifted eigenproblems). Factorisation and solves run sequentially
+/// ([`Par::Seq`], passed explicitly, never faer's process-wide setting): parallelism belongs
+/// to the sweeps above them.
 #[derive(Debug, Clone)]
-pub struct Factorization {
+pub struct Factorization<T: ComplexField = f64> {
     symbolic: Arc<lu::SymbolicLu<usize>>,
-    numeric: lu::NumericLu<usize, f64>,
+    numeric: lu::NumericLu<usize, T>,
 }
 
-impl Factorization {
+impl<T: ComplexField> Factorization<T> {
     /// Solve A X = B in place (B: n x k).
-    pub fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
+    pub fn solve_in_place(&self, rhs: faer::MatMut<'_, T>) {
         let par = Par::Seq;
-        let mut mem = MemBuffer::new(
-            self.symbolic
-                .solve_in_place_scratch::<f64>(rhs.ncols(), par),
-        );
+        let mut mem = MemBuffer::new(self.symbolic.solve_in_place_scratch::<T>(rhs.ncols(), par));
         lu::LuRef::new_unchecked(&self.symbolic, &self.numeric).solve_in_place_with_conj(
             faer::Conj::No,
             rhs,
@@ -149,7 +156,10 @@ impl SparseStructure {
     }
 
     /// Assemble the matrix from values in pattern order.
-    pub fn matrix(&self, values: &[f64]) -> Result<SparseColMat<usize, f64>, SolveError> {
+    pub fn matrix<T: ComplexField>(
+        &self,
+        values: &[T],
+    ) -> Result<SparseColMat<usize, T>, SolveError> {
         SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values).map_err(|e| {
             SolveError::SingularJacobian {
                 detail: format!("{e:?}"),
@@ -157,14 +167,14 @@ impl SparseStructure {
         })
     }
 
-    /// Numeric LU of the matrix with these values.
-    pub fn factor(&self, values: &[f64]) -> Result<Factorization, SolveError> {
+    /// Numeric LU of the matrix with these values (in pattern order; duplicates are summed).
+    pub fn factor<T: ComplexField>(&self, values: &[T]) -> Result<Factorization<T>, SolveError> {
         let m = self.matrix(values)?;
         let par = Par::Seq;
         let mut numeric = lu::NumericLu::new();
         let mut mem = MemBuffer::new(
             self.lu
-                .factorize_numeric_lu_scratch::<f64>(par, Default::default()),
+                .factorize_numeric_lu_scratch::<T>(par, Default::default()),
         );
         self.lu
             .factorize_numeric_lu(
@@ -234,6 +244,7 @@ pub fn solve<P: Problem>(
     let mut r_trial = vec![0.0; n];
     let mut vals = Vec::with_capacity(problem.pattern().len());
     let mut dx = faer::Mat::<f64>::zeros(n, 1);
+    problem.retract(x);
     problem.residual(x, &mut r);
     let mut norm = max_norm(&r);
     let mut history = vec![norm];
@@ -303,6 +314,9 @@ pub fn solve<P: Problem>(
         }
         x.copy_from_slice(&trial);
         std::mem::swap(&mut r, &mut r_trial);
+        if problem.retract(x) {
+            problem.residual(x, &mut r);
+        }
         norm = max_norm(&r);
         history.push(norm);
     }

@@ -1,56 +1,72 @@
 //! Wiener-Milenkovic rotation parameters (theory.md §1.3).
 //!
 //! `C(c)` is the *passive* rotation of eq. (1.2): for a small rotation vector phi, C ≈ I - phi~.
-//! The state carries an unbounded parameter `theta`; the WM parameters are `c = s(theta) theta`
-//! with the continuous rescaling of §1.3 option 2, so any rotation angle (beyond 2π) is allowed:
-//! |theta| = 4 is a rotation of π, |theta| = 8 a full turn.
+//! The states are WM parameters themselves. Any rotation has two sets of them (two charts):
+//! c = 4 tan(φ/4) n for the angle φ and c* = −16 c/(cᵀc) for φ − 2π. When a solver updates a
+//! state it moves every parameter set with |c| > [`CHART_SWITCH`] to the other chart (§1.3
+//! option 1), so the parameters stay bounded through any number of turns, and the equations that
+//! compare two nearby rotations compare them in one chart ([`nearest_chart`]). This is exact:
+//! no approximation is made at a switch, and the Jacobian is that of the chart in use.
 
 use nalgebra::{Matrix3, Vector3};
 
 use crate::scalar::{skew, Scalar};
 
-/// WM parameters from the state parameters, c = s(theta) theta (§1.3 option 2).
-///
-/// The branch index m is piecewise constant, so this is differentiable with complex steps.
-pub fn rescale<T: Scalar>(theta: &Vector3<T>) -> Vector3<T> {
-    let q = theta.dot(theta);
-    let norm = q.re().max(0.0).sqrt();
-    if norm <= 4.0 {
-        return *theta;
-    }
-    let m = (((norm / 4.0).floor() + 1.0) / 2.0).floor();
-    let s = T::one() - T::of(8.0 * m) / q.sqrt();
-    theta * s
+/// Magnitude of the WM parameters above which a state is moved to the other chart (§1.3):
+/// |c| = 5 is a rotation of 4 atan(5/4) ≈ 205°; the other chart holds it as |c| = 16/5 = 3.2, so
+/// a switch cannot flip straight back.
+pub const CHART_SWITCH: f64 = 5.0;
+
+/// The same rotation in the other chart, c* = −16 c / (cᵀc): c = 4 tan(φ/4) n becomes
+/// 4 tan((φ − 2π)/4) n, the rotation by φ − 2π about the same axis (§1.3). Not defined at c = 0
+/// (the identity has no twin).
+pub fn other_chart<T: Scalar>(c: &Vector3<T>) -> Vector3<T> {
+    c * (T::of(-16.0) / c.dot(c))
 }
 
-/// Jacobian G = dc/dtheta of `rescale` (§1.3): s I + theta (ds/dtheta)^T, ds/dtheta = (1-s) theta / (theta^T theta).
-pub fn rescale_jacobian(theta: &Vector3<f64>) -> Matrix3<f64> {
-    let q = theta.norm_squared();
-    let norm = q.sqrt();
-    if norm <= 4.0 {
-        return Matrix3::identity();
-    }
-    let m = (((norm / 4.0).floor() + 1.0) / 2.0).floor();
-    let s = 1.0 - 8.0 * m / norm;
-    Matrix3::identity() * s + theta * theta.transpose() * ((1.0 - s) / q)
+/// Jacobian of [`other_chart`]: −16 (I − 2 c cᵀ / cᵀc) / cᵀc.
+pub fn other_chart_jacobian(c: &Vector3<f64>) -> Matrix3<f64> {
+    let q = c.norm_squared();
+    (Matrix3::identity() - c * c.transpose() * (2.0 / q)) * (-16.0 / q)
 }
 
-/// d(G thetadot)/dtheta at fixed thetadot: the second derivative of the rescaling.
-pub fn rescale_rate_jacobian(theta: &Vector3<f64>, thetadot: &Vector3<f64>) -> Matrix3<f64> {
-    let q = theta.norm_squared();
-    let norm = q.sqrt();
-    if norm <= 4.0 {
-        return Matrix3::zeros();
+/// `c` in the chart nearer `reference`: `c` itself or its [`other_chart`] twin, whichever is
+/// closer (compared on the real parts, so the choice is piecewise constant and complex steps see
+/// a smooth function), and whether the twin was taken. Equations that subtract the parameters
+/// of two nearby rotations (the element compatibility, eq. 3.5) subtract them in one chart.
+pub fn nearest_chart<T: Scalar>(c: &Vector3<T>, reference: &Vector3<T>) -> (Vector3<T>, bool) {
+    let re = |v: &Vector3<T>| Vector3::new(v[0].re(), v[1].re(), v[2].re());
+    let (cr, rr) = (re(c), re(reference));
+    let q = cr.norm_squared();
+    if q == 0.0 {
+        return (*c, false);
     }
-    let m = (((norm / 4.0).floor() + 1.0) / 2.0).floor();
-    let s = 1.0 - 8.0 * m / norm;
-    let g = theta * ((1.0 - s) / q); // ds/dtheta
-    let gdot = g.dot(thetadot);
-    // d/dtheta [ s thetadot + theta (g . thetadot) ]
-    //  = thetadot g^T + (g.thetadot) I + theta (dg/dtheta^T thetadot)^T,
-    // dg/dtheta = (1-s)/q (I - 3 theta theta^T / q) (symmetric).
-    let dg_t_thetadot = (thetadot - theta * (3.0 * theta.dot(thetadot) / q)) * ((1.0 - s) / q);
-    thetadot * g.transpose() + Matrix3::identity() * gdot + theta * dg_t_thetadot.transpose()
+    let twin = cr * (-16.0 / q);
+    if (twin - rr).norm_squared() < (cr - rr).norm_squared() {
+        (other_chart(c), true)
+    } else {
+        (*c, false)
+    }
+}
+
+/// The parameters of the same rotation in the principal range |c| ≤ 4 (angle at most π).
+pub fn principal(c: &Vector3<f64>) -> Vector3<f64> {
+    if c.norm_squared() > 16.0 {
+        other_chart(c)
+    } else {
+        *c
+    }
+}
+
+/// The rotation vector φ n of the rotation with WM parameters `c`, with φ in [0, π] (the
+/// active rotation Cᵀ turns vectors by φ about n).
+pub fn rotation_vector(c: &Vector3<f64>) -> Vector3<f64> {
+    let p = principal(c);
+    let norm = p.norm();
+    if norm == 0.0 {
+        return Vector3::zeros();
+    }
+    p * (angle_of(&p) / norm)
 }
 
 /// Rotation matrix C(c), eq. (1.2).
@@ -227,54 +243,45 @@ mod tests {
     }
 
     #[test]
-    fn rescaling_represents_the_same_rotation_beyond_pi() {
-        // theta along an axis with |theta| in (4, 12): theta = 8 n is a full turn (identity),
-        // and the rotation angle grows continuously through pi at |theta| = 4.
-        let n = Vector3::new(1.0, 2.0, -2.0) / 3.0;
-        let full = rescale(&(n * 8.0));
-        assert!((c_matrix(&full) - Matrix3::identity()).norm() < 1e-14);
-        for t in [3.9, 3.99, 4.0, 4.01, 4.2, 6.0, 7.9] {
-            let a: Vector3<f64> = rescale(&(n * t));
-            let phi = if t <= 4.0 {
-                angle_of(&a)
-            } else {
-                2.0 * std::f64::consts::PI - angle_of(&a)
-            };
-            // angle of WM parameter |c| = |theta| for |theta|<=4 and |theta|-8 beyond; the rotation is about ±n.
-            let expect_c = if t <= 4.0 { t } else { 8.0 - t };
-            assert!((a.norm() - expect_c).abs() < 1e-12);
-            assert!(phi > 0.0);
-        }
-        // Jacobians of the rescaling by finite differences.
-        for theta in [
-            Vector3::new(3.0, 4.0, 2.0),
-            Vector3::new(-6.0, 1.0, 5.0),
-            Vector3::new(1.0, 0.5, 0.2),
-        ] {
-            let g = rescale_jacobian(&theta);
-            let h = 1e-6;
+    fn the_other_chart_is_the_same_rotation_and_its_jacobian_is_right() {
+        for s in SAMPLES.iter().filter(|s| s != &&[0.0; 3]) {
+            let c = Vector3::from(*s);
+            let twin = other_chart(&c);
+            assert!((c_matrix(&c) - c_matrix(&twin)).norm() < 1e-13);
+            // The twin of the twin is the original.
+            assert!((other_chart(&twin) - c).norm() < 1e-13);
+            // Angles φ and φ − 2π.
+            let phi = angle_of(&c);
+            assert!((angle_of(&twin) - (2.0 * std::f64::consts::PI - phi)).abs() < 1e-12);
+            let g = other_chart_jacobian(&c);
             for k in 0..3 {
+                let h = 1e-6;
                 let e = Vector3::ith(k, h);
-                let col = (rescale(&(theta + e)) - rescale(&(theta - e))) / (2.0 * h);
-                assert!((g.column(k) - col).norm() < 1e-8);
-            }
-            let td = Vector3::new(0.3, -0.2, 0.7);
-            let gg = rescale_rate_jacobian(&theta, &td);
-            for k in 0..3 {
-                let e = Vector3::ith(k, h);
-                let col = (rescale_jacobian(&(theta + e)) * td
-                    - rescale_jacobian(&(theta - e)) * td)
-                    / (2.0 * h);
-                assert!((gg.column(k) - col).norm() < 1e-7);
+                let col = (other_chart(&(c + e)) - other_chart(&(c - e))) / (2.0 * h);
+                assert!((g.column(k) - col).norm() < 1e-7, "{k}");
             }
         }
     }
 
     #[test]
-    fn rotation_is_continuous_across_the_chart_boundary() {
+    fn principal_parameters_and_rotation_vector() {
+        // Rotation by 250° about n: principal range holds it as −110° about n.
         let n = Vector3::new(0.0, 0.6, 0.8);
-        let a = c_matrix(&rescale(&(n * (4.0 - 1e-9))));
-        let b = c_matrix(&rescale(&(n * (4.0 + 1e-9))));
-        assert!((a - b).norm() < 1e-8);
+        let deg = std::f64::consts::PI / 180.0;
+        let c = from_axis_angle(&n, 250.0 * deg);
+        assert!(c.norm() > 4.0);
+        let p = principal(&c);
+        assert!(p.norm() <= 4.0);
+        assert!((c_matrix(&p) - c_matrix(&c)).norm() < 1e-13);
+        assert!((rotation_vector(&c) - n * (-110.0 * deg)).norm() < 1e-12);
+        // Nearest chart: a rotation just past π is compared in the chart of its neighbour.
+        let before = from_axis_angle(&n, 179.0 * deg);
+        let after = from_axis_angle(&n, -179.0 * deg); // = 181°, principal range
+        let (aligned, twin) = nearest_chart(&after, &before);
+        assert!(twin);
+        assert!((aligned - from_axis_angle(&n, 181.0 * deg)).norm() < 1e-12);
+        assert!((aligned - before).norm() < 0.1);
+        let (same, twin) = nearest_chart(&before, &before);
+        assert!(!twin && same == before);
     }
 }

@@ -9,21 +9,36 @@ use nalgebra::{Matrix3, Matrix6, Vector3};
 /// Why a section is rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SectionError {
+    /// A stiffness, the mass per length or a diagonal inertia is not positive and finite.
     #[error("{what} must be positive (got {value})")]
-    NotPositive { what: &'static str, value: f64 },
+    NotPositive {
+        /// Name of the property, e.g. "GJ" or "i22".
+        what: &'static str,
+        /// The rejected value (SI units of that property).
+        value: f64,
+    },
+    /// The torsion/edgewise coupling ψ of eq. (2.2) is NaN or has |ψ| >= 1 (holds the value).
     #[error("the torsion/edgewise coupling psi must satisfy |psi| < 1 (got {0})")]
     CouplingOutOfRange(f64),
+    /// A 6x6 matrix is not symmetric to a relative tolerance of 1e-9.
     #[error(
         "the 6x6 {what} matrix is not symmetric (entry ({row},{col}) differs from ({col},{row}))"
     )]
     NotSymmetric {
+        /// Which matrix: "compliance", "stiffness" or "mass".
         what: &'static str,
+        /// Row of the first asymmetric entry found (0-based, lower triangle).
         row: usize,
+        /// Column of that entry (0-based, `col < row`).
         col: usize,
     },
+    /// A 6x6 matrix fails its definiteness test (flexibility: semi-definite; stiffness and mass:
+    /// definite).
     #[error("the 6x6 {what} matrix is not positive {kind}")]
     NotPositiveDefinite {
+        /// Which matrix: "compliance", "stiffness" or "mass".
         what: &'static str,
+        /// The test that failed: "definite" or "semi-definite".
         kind: &'static str,
     },
 }
@@ -60,8 +75,12 @@ pub struct Inertia {
     /// Mass moments of inertia per unit length about the mass centre, b-components [kg m]:
     /// i11 (torsion), i22 (flatwise rotary), i33 (edgewise rotary), i23 (product).
     pub i11: f64,
+    /// Flatwise rotary inertia per unit length about b2 through the mass centre [kg m].
     pub i22: f64,
+    /// Edgewise rotary inertia per unit length about b3 through the mass centre [kg m].
     pub i33: f64,
+    /// Product of inertia per unit length in the b2-b3 plane [kg m]; enters the inertia matrix
+    /// as -i23 in its (2,3) and (3,2) entries. 0 for a section symmetric about b2 or b3.
     pub i23: f64,
 }
 

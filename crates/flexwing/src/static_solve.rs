@@ -8,6 +8,7 @@ use crate::system::{Inputs, System};
 /// Steady-state solver settings.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SteadyParams {
+    /// Newton settings of every load increment.
     pub newton: NewtonParams,
     /// Equal load increments to reach the full load. Default: 1.
     pub load_steps: usize,
@@ -42,12 +43,15 @@ pub struct SteadySolution {
 
 /// The steady problem R(x, 0, inputs) = 0 of a system.
 pub struct SteadyProblem<'a> {
+    /// The system.
     pub system: &'a System,
+    /// The operating point (its load factor is the one solved for).
     pub inputs: Inputs,
     zeros: Vec<f64>,
 }
 
 impl<'a> SteadyProblem<'a> {
+    /// The steady problem of `system` at `inputs`.
     pub fn new(system: &'a System, inputs: Inputs) -> Self {
         Self {
             system,
@@ -72,6 +76,9 @@ impl Problem for SteadyProblem<'_> {
     }
     fn jacobian(&self, x: &[f64], values: &mut Vec<f64>) {
         self.system.jacobian_a(x, &self.zeros, &self.inputs, values)
+    }
+    fn retract(&self, x: &mut [f64]) -> bool {
+        self.system.switch_charts(x)
     }
     fn max_step_fraction(&self, _x: &[f64], dx: &[f64]) -> f64 {
         // Trust region on the rotation parameters: at most MAX_ROTATION_STEP per iteration

@@ -1,9 +1,12 @@
 //! Studies of the paper built on the solvers: in-vacuo frequency tables with mesh convergence
-//! (Table 2) and natural frequencies against static tip deflection (Fig. 4).
+//! (Table 2), natural frequencies against static tip deflection (Fig. 4), and what the flutter
+//! studies take from a stability sweep (the first flutter onset and the static deflection there;
+//! Figs. 2, 3, 5, 6, 8, 9).
 
 use nalgebra::Vector3;
 
 use crate::error::{ModelError, SolveError};
+use crate::flutter::{self, InstabilityKind, SpeedPoint, StabilityParams, StabilityResult};
 use crate::model::{Model, PointLoad};
 use crate::modes::{self, Mode, ModeKind};
 use crate::static_solve::{self, SteadyParams};
@@ -14,8 +17,11 @@ use crate::system::{System, SystemOptions};
 /// omega = pi / (2L) sqrt(GJ / i11).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct CantileverFrequencies {
+    /// First three flatwise (out-of-plane) bending frequencies.
     pub flatwise: [f64; 3],
+    /// First torsion frequency.
     pub torsion: f64,
+    /// First edgewise (in-plane) bending frequency.
     pub edgewise: f64,
 }
 
@@ -107,7 +113,9 @@ pub struct TipLoadPoint {
 /// Result of a sweep: computed points, and the loads that failed with why.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TipLoadSweep {
+    /// Every load that succeeded, in sweep order.
     pub points: Vec<TipLoadPoint>,
+    /// Every load [N] that failed, with the error.
     pub failures: Vec<(f64, SolveError)>,
 }
 
@@ -170,4 +178,200 @@ pub fn tip_load_sweep(
         }
     }
     Ok(out)
+}
+
+/// Linear interpolation of tabulated (x, y), x ascending, at `x` (None outside the table).
+pub fn interpolate(points: &[(f64, f64)], x: f64) -> Option<f64> {
+    points.windows(2).find_map(|w| {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        ((x0..=x1).contains(&x) && x1 > x0).then(|| y0 + (y1 - y0) * (x - x0) / (x1 - x0))
+    })
+}
+
+/// Where tabulated values (x, y) change sign, by linear interpolation: (x, true if y goes from
+/// negative to non-negative), e.g. the flutter speeds of a digitised damping curve.
+pub fn zero_crossings(points: &[(f64, f64)]) -> Vec<(f64, bool)> {
+    points
+        .windows(2)
+        .filter(|w| (w[0].1 < 0.0) != (w[1].1 < 0.0))
+        .map(|w| {
+            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+            (x0 - y0 * (x1 - x0) / (y1 - y0), y0 < 0.0)
+        })
+        .collect()
+}
+
+/// The first flutter onset of a sweep, and the static deflection there.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct FlutterOnset {
+    /// Flutter speed [m/s].
+    pub speed: f64,
+    /// Flutter frequency [rad/s].
+    pub frequency: f64,
+    /// Static u3 at the node with the largest displacement (the tip) at the flutter speed [m],
+    /// interpolated between the sweep's speeds.
+    pub tip_node: f64,
+    /// The same at the centre of the element with the largest displacement (the paper's "tip
+    /// displacement", docs/theory-notes.md) [m].
+    pub tip_element: f64,
+    /// False if the crossing speed is the grid speed (root finding failed).
+    pub refined: bool,
+}
+
+/// The lowest flutter onset of a sweep (None if it has none).
+pub fn first_flutter_onset(r: &StabilityResult) -> Option<FlutterOnset> {
+    let c = r
+        .crossings
+        .iter()
+        .filter(|c| c.kind == InstabilityKind::Flutter && c.onset)
+        .min_by(|a, b| a.speed.total_cmp(&b.speed))?;
+    let at = |f: fn(&SpeedPoint) -> f64| {
+        let pts: Vec<(f64, f64)> = r.points.iter().map(|p| (p.speed, f(p))).collect();
+        interpolate(&pts, c.speed).unwrap_or(f64::NAN)
+    };
+    Some(FlutterOnset {
+        speed: c.speed,
+        frequency: c.frequency,
+        tip_node: at(|p| p.max_displacement[2]),
+        tip_element: at(|p| p.max_element_displacement[2]),
+        refined: c.refined,
+    })
+}
+
+/// One case of a parametric flutter study: a model and the sweep to run on it.
+#[derive(Debug, Clone)]
+pub struct FlutterCase {
+    /// What the case is, for reports (e.g. "root AoA 0.5 deg").
+    pub label: String,
+    /// The model.
+    pub model: Model,
+    /// Discretisation options of its system.
+    pub options: SystemOptions,
+    /// The speed sweep.
+    pub params: StabilityParams,
+}
+
+/// What a study keeps of one case: its first flutter onset, the static deflection against speed,
+/// and everything that went wrong, so that a study reports it instead of hiding it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FlutterCaseResult {
+    /// The case's label.
+    pub label: String,
+    /// The lowest flutter onset, if the sweep found one.
+    pub onset: Option<FlutterOnset>,
+    /// Static u3 at the centre of the element with the largest displacement against speed
+    /// ([m/s], [m]), at every speed that succeeded.
+    pub tip_curve: Vec<(f64, f64)>,
+    /// What went wrong: the sweep failed, speeds failed, the onset was not refined.
+    pub problems: Vec<String>,
+}
+
+impl FlutterCaseResult {
+    /// The result of a finished sweep.
+    pub fn from_sweep(label: &str, r: &StabilityResult) -> Self {
+        let onset = first_flutter_onset(r);
+        let mut problems = Vec::new();
+        if !r.failures.is_empty() {
+            let speeds: Vec<String> = r.failures.iter().map(|(u, _)| format!("{u}")).collect();
+            problems.push(format!(
+                "{} speeds failed ({} m/s; first error: {})",
+                r.failures.len(),
+                speeds.join(", "),
+                r.failures[0].1
+            ));
+        }
+        if onset.is_some_and(|o| !o.refined) {
+            problems.push("onset speed not refined (grid value)".into());
+        }
+        Self {
+            label: label.to_string(),
+            onset,
+            tip_curve: r
+                .points
+                .iter()
+                .map(|p| (p.speed, p.max_element_displacement[2]))
+                .collect(),
+            problems,
+        }
+    }
+
+    /// The result of a sweep that could not run.
+    pub fn failed(label: &str, error: &SolveError) -> Self {
+        Self {
+            label: label.to_string(),
+            onset: None,
+            tip_curve: Vec::new(),
+            problems: vec![format!("sweep failed: {error}")],
+        }
+    }
+
+    /// One line for a report, "label: problem; problem", or None if nothing went wrong.
+    pub fn note(&self) -> Option<String> {
+        (!self.problems.is_empty()).then(|| format!("{}: {}", self.label, self.problems.join("; ")))
+    }
+}
+
+/// Run the sweeps of a study, one case per task on `threads` worker threads (0: one per core),
+/// each sweep sequential inside. A failed case is recorded in its result and the others go on;
+/// the results are in the order of the cases.
+pub fn run_flutter_cases(cases: &[FlutterCase], threads: usize) -> Vec<FlutterCaseResult> {
+    use rayon::prelude::*;
+    let run = |c: &FlutterCase| match flutter::sweep(&c.model, &c.options, &c.params) {
+        Ok(r) => FlutterCaseResult::from_sweep(&c.label, &r),
+        Err(e) => FlutterCaseResult::failed(&c.label, &e),
+    };
+    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool.install(|| cases.par_iter().map(run).collect()),
+        // No threads to be had: the same results, one case after the other.
+        Err(_) => cases.iter().map(run).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flutter::Crossing;
+
+    #[test]
+    fn interpolation_and_sign_changes_of_a_table() {
+        let t = [(0.0, -2.0), (1.0, 2.0), (3.0, -2.0)];
+        assert_eq!(interpolate(&t, 0.25), Some(-1.0));
+        assert_eq!(interpolate(&t, 2.0), Some(0.0));
+        assert_eq!(interpolate(&t, 3.5), None);
+        // Exact crossings of the piecewise-linear table: 0.5 (onset) and 2.0 (offset).
+        assert_eq!(zero_crossings(&t), vec![(0.5, true), (2.0, false)]);
+    }
+
+    #[test]
+    fn first_onset_is_the_lowest_flutter_onset_with_the_deflection_interpolated() {
+        let point = |speed: f64, u3: f64| SpeedPoint {
+            speed,
+            eigenvalues: Vec::new(),
+            real_root: None,
+            max_displacement: [0.0, 0.0, 2.0 * u3],
+            max_element_displacement: [0.0, 0.0, u3],
+        };
+        let crossing = |kind, onset, speed| Crossing {
+            kind,
+            mode: Some(0),
+            onset,
+            speed,
+            frequency: speed / 10.0,
+            refined: true,
+        };
+        let r = StabilityResult {
+            vacuum_modes: Vec::new(),
+            points: vec![point(10.0, 1.0), point(20.0, 3.0), point(30.0, 5.0)],
+            crossings: vec![
+                crossing(InstabilityKind::Divergence, true, 12.0),
+                crossing(InstabilityKind::Flutter, false, 14.0),
+                crossing(InstabilityKind::Flutter, true, 25.0),
+                crossing(InstabilityKind::Flutter, true, 15.0),
+            ],
+            failures: Vec::new(),
+        };
+        let o = first_flutter_onset(&r).unwrap();
+        assert_eq!((o.speed, o.frequency), (15.0, 1.5));
+        assert_eq!((o.tip_element, o.tip_node), (2.0, 4.0));
+    }
 }

@@ -247,7 +247,10 @@ impl Transient {
     /// values, algebraic ones their values where the scheme enforces the residual. `previous` (the
     /// state one step earlier, if known) gives the Newton guess q_{n+1} = 2 q_n − q_{n−1}, and is
     /// what BDF2 needs (without it, the step is backward Euler); BDF2 assumes the previous step
-    /// had the same `dt`. `time` is the time at the start of the step.
+    /// had the same `dt`. `time` is the time at the start of the step. After the step, rotation
+    /// parameters past [`crate::rotation::CHART_SWITCH`] are in their other chart
+    /// ([`System::switch_charts`]); `previous` may be in other charts than `state`, the step
+    /// aligns a copy of it ([`System::align_charts`]).
     pub fn step(
         &self,
         time: f64,
@@ -267,6 +270,12 @@ impl Transient {
             )));
         }
         check_step(dt, scheme)?;
+        let aligned = previous.map(|p| {
+            let mut p = p.to_vec();
+            self.system.align_charts(&mut p, state);
+            p
+        });
+        let previous = aligned.as_deref();
         let (mut ax, mut bx, mut cx, mut dx) =
             (vec![1.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for i in (0..n).filter(|&i| self.differential[i]) {
@@ -315,8 +324,11 @@ impl Transient {
                 .collect(),
             None => state.to_vec(),
         };
+        // The charts of the rotation parameters stay those of `state` during the step, so that
+        // q_{n+1} − q_n is a difference in one chart; they switch after it (§1.3).
         let report = newton::solve(&problem, &self.structure, &mut y, newton)?;
         state.copy_from_slice(&y);
+        self.system.switch_charts(state);
         Ok(report)
     }
 

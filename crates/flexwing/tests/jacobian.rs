@@ -10,7 +10,7 @@ use flexwing::model::{
     Airfoil, DistributedLoad, Element, FrameMotion, LumpedMass, Member, Model, Node, PointLoad,
     SuctionUpwash, Support,
 };
-use flexwing::rotation::{c_matrix, from_axis_angle};
+use flexwing::rotation::{c_matrix, from_axis_angle, other_chart};
 use flexwing::section::{Inertia, Section, Stiffness};
 use flexwing::system::System;
 use nalgebra::{Matrix3, Matrix6, Vector3};
@@ -229,4 +229,54 @@ fn assembled_jacobians_match_complex_step_beyond_180_degrees() {
     for seed in 7..9 {
         check(seed, 6.0);
     }
+}
+
+#[test]
+fn assembled_jacobians_match_complex_step_with_nodes_in_the_other_chart() {
+    // Rotations near a half turn, each free node held in the other chart (c* = -16 c / c^T c,
+    // theory.md §1.3) from its first element: the compatibility equations compare the node with
+    // the element in the element's chart, and their Jacobian carries d c*/dc.
+    let mut rng = Rng(0x5EED_u64.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let model = tree_model(&mut rng);
+    let sys = System::new(&model).unwrap();
+    let n = sys.len();
+    let mut x: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
+    let xd: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
+    let layout = sys.layout();
+    let axis = Vector3::new(0.48, -0.6, 0.64);
+    let mut twins = 0;
+    for (e, el) in model.elements.iter().enumerate() {
+        let th = layout.element(e).theta();
+        let c = from_axis_angle(&(axis + Vector3::new(0.0, 0.0, 0.02 * e as f64)), 3.1);
+        x[th..th + 3].copy_from_slice(c.as_slice());
+        if let Some(nt) = layout.node(el.nodes[0]).rotation() {
+            let near = c + Vector3::new(0.01, -0.02, 0.015);
+            x[nt..nt + 3].copy_from_slice(other_chart(&near).as_slice());
+            twins += 1;
+        }
+    }
+    assert!(twins > 3, "the test needs nodes in the other chart");
+    let inputs = sys.operating_point().at_load(0.7);
+    let (rel_a, rel_b) = common::jacobian_errors(&sys, &inputs, &x, &xd);
+    assert!(rel_a < 1e-12 && rel_b < 1e-12, "{rel_a:e} {rel_b:e}");
+    // The residual does not depend on the chart a node is held in.
+    let mut back = x.clone();
+    for j in 0..model.nodes.len() {
+        if let Some(nt) = layout.node(j).rotation() {
+            let c = Vector3::new(back[nt], back[nt + 1], back[nt + 2]);
+            back[nt..nt + 3].copy_from_slice(other_chart(&c).as_slice());
+        }
+    }
+    let (mut r1, mut r2) = (vec![0.0; n], vec![0.0; n]);
+    sys.residual(&x, &xd, &inputs, &mut r1);
+    sys.residual(&back, &xd, &inputs, &mut r2);
+    let size = r1.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let diff = r1
+        .iter()
+        .zip(&r2)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(
+        diff < 1e-12 * size,
+        "residual changed by {diff:e} (size {size:e})"
+    );
 }

@@ -333,3 +333,106 @@ fn bad_time_steps_are_errors() {
     let r = march.run(&short, &TransientParams::default(), &mut |_, _| {});
     assert!(matches!(r, Err(SolveError::BadInput(_))), "{r:?}");
 }
+
+/// Tip twist history [rad] of a uniform shaft (GJ = 1, polar inertia 1 per length, L = 1,
+/// `n` elements) clamped at the root, under a tip torque `torque` applied at t = 0, marched
+/// with the midpoint rule. The twist is unwrapped from the tip's rotation parameters, whatever
+/// chart they are in.
+fn shaft_twist_history(n: usize, torque: f64, dt: f64, steps: usize) -> Vec<f64> {
+    use flexwing::model::PointLoad;
+    use flexwing::rotation::rotation_vector;
+    use flexwing::section::{Inertia, Section, Stiffness};
+    use nalgebra::Vector3;
+    let sec = Section::from_properties(
+        &Stiffness {
+            ea: None,
+            ga2: None,
+            ga3: None,
+            gj: 1.0,
+            ei2: 1.0,
+            ei3: 1.0,
+            psi: 0.0,
+        },
+        &Inertia {
+            mu: 1.0,
+            cg: [0.0, 0.0],
+            i11: 1.0,
+            i22: 0.5,
+            i33: 0.5,
+            i23: 0.0,
+        },
+    )
+    .unwrap();
+    let mut m = flexwing::Model::cantilever(Vector3::zeros(), Vector3::x(), Vector3::y(), n, sec);
+    m.point_loads.push(PointLoad {
+        node: n,
+        force: Vector3::zeros(),
+        moment: Vector3::new(torque, 0.0, 0.0),
+        follower: false,
+    });
+    let sys = System::new(&m).unwrap();
+    let march = Transient::new(&sys).unwrap();
+    let params = TransientParams {
+        dt,
+        steps,
+        ..Default::default()
+    };
+    let mut twist: Vec<f64> = Vec::new();
+    let report = march
+        .run(&sys.initial_state(), &params, &mut |_, x| {
+            // Active rotation about a1 by phi: rotation vector (phi mod 2 pi) e1, unwrapped.
+            let phi = rotation_vector(&sys.node_state(x, n).theta)[0];
+            let last = twist.last().copied().unwrap_or(0.0);
+            let turns = ((last - phi) / std::f64::consts::TAU).round();
+            twist.push(phi + turns * std::f64::consts::TAU);
+        })
+        .unwrap();
+    assert!(report.failure.is_none(), "{report:?}");
+    twist
+}
+
+#[test]
+fn a_shaft_twisted_through_three_quarters_of_a_turn_and_back_switches_charts_exactly() {
+    // Pure torsion of a straight uniform shaft is linear at any twist: a torque step gives the
+    // tip twist T L/GJ [1 - sum 8/((2k-1)^2 pi^2) cos(omega_k t)], omega_k = (2k-1) pi/2 (for
+    // GJ = I = L = 1), peaking at twice the static twist. With a static twist of 0.75 pi the tip
+    // turns 270 degrees and its rotation parameters pass CHART_SWITCH (205 degrees) and back in
+    // every period: the march must agree with the same march at a 1e4 times smaller torque
+    // (scaled), which never leaves the principal chart, up to the O(h^2, dt^2) difference of
+    // marching the parameters 4 tan(phi/4) rather than the angle.
+    let (n, dt, steps) = (64, 0.01, 800); // two periods of the first mode (4 s)
+    let torque = 0.75 * std::f64::consts::PI;
+    let big = shaft_twist_history(n, torque, dt, steps);
+    let small = shaft_twist_history(n, torque * 1e-4, dt, steps);
+    let peak = big.iter().fold(0.0f64, |m, v| m.max(*v));
+    assert!(peak > 1.4 * std::f64::consts::PI, "peak twist {peak}");
+    let worst = big
+        .iter()
+        .zip(&small)
+        .map(|(b, s)| (b - s * 1e4).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        worst < 1e-3 * peak,
+        "largest difference {worst} of a peak {peak}"
+    );
+    // And the march follows the closed form away from the corners of its triangle-wave history
+    // (t = 1, 3, 5, 7 s: the middle of each ramp; the series is summed to 20000 terms).
+    for t in [1.0, 3.0, 5.0, 7.0] {
+        let k = (t / dt) as usize;
+        let series: f64 = (1..=20000)
+            .map(|j| {
+                let odd = (2 * j - 1) as f64;
+                8.0 / (odd * std::f64::consts::PI).powi(2)
+                    * (odd * std::f64::consts::FRAC_PI_2 * t).cos()
+            })
+            .sum();
+        let exact = torque * (1.0 - series);
+        // Measured 2.6e-3 to 4.0e-3 of the peak: the dispersion of 64 elements and 400 steps per
+        // period, growing with time.
+        assert!(
+            (big[k] - exact).abs() < 5e-3 * peak,
+            "t = {t}: {} vs {exact}",
+            big[k]
+        );
+    }
+}

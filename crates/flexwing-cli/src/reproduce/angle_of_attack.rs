@@ -135,23 +135,20 @@ pub(super) fn fig7(dir: &Path, report: &mut String) -> Result<serde_json::Value>
 
 pub(super) fn fig2(dir: &Path, report: &mut String) -> Result<(serde_json::Value, TipCurves)> {
     use crate::paper_data::{FIG2_FLUTTER_SPEED, FIG3_TIP_AT_FLUTTER};
-    use rayon::prelude::*;
     // 0.25 deg steps, finer where the paper's curve jumps (0.61-0.63 deg).
     let mut alphas: Vec<f64> = (0..=20).map(|i| 0.25 * i as f64).collect();
     alphas.extend([0.55, 0.6, 0.65, 0.7]);
     alphas.sort_by(f64::total_cmp);
-    let runs: Vec<(f64, StudyRun)> = alphas
-        .par_iter()
+    let cases = alphas
+        .iter()
         .map(|&alpha| {
-            faer::set_global_parallelism(faer::Par::Seq);
-            let case = format!("root AoA {alpha} deg");
-            (
-                alpha,
-                onset_of(&case, || nonlinear_case(alpha, speeds(5.0, 40.0, 0.5))),
-            )
+            let label = format!("root AoA {alpha} deg");
+            case(label, nonlinear_case(alpha, speeds(5.0, 40.0, 0.5)))
         })
         .collect();
-    let problems: Vec<String> = runs.iter().filter_map(|(_, r)| r.note.clone()).collect();
+    let runs: Vec<(f64, study::FlutterCaseResult)> =
+        alphas.iter().copied().zip(run_cases(cases)?).collect();
+    let problems: Vec<String> = runs.iter().filter_map(|(_, r)| r.note()).collect();
     let points: Vec<(f64, Option<FlutterOnset>)> =
         runs.iter().map(|(a, r)| (*a, r.onset)).collect();
     let curves: TipCurves = runs

@@ -17,7 +17,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use flexwing::deck;
 use flexwing::model::Model;
-use flexwing::study::{self, CantileverFrequencies};
+use flexwing::study::{self, interpolate, zero_crossings, CantileverFrequencies, FlutterOnset};
 use flexwing::system::SystemOptions;
 use nalgebra::Vector3;
 use serde_json::json;
@@ -133,110 +133,23 @@ fn nonlinear_case(
     Ok((d.to_model()?, params))
 }
 
-/// Linear interpolation of tabulated (x, y), x ascending, at `x` (None outside the table).
-fn interpolate(points: &[(f64, f64)], x: f64) -> Option<f64> {
-    points.windows(2).find_map(|w| {
-        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
-        ((x0..=x1).contains(&x) && x1 > x0).then(|| y0 + (y1 - y0) * (x - x0) / (x1 - x0))
+/// Run the cases of a study on every core (see [`study::run_flutter_cases`]).
+fn run_cases(cases: Result<Vec<study::FlutterCase>>) -> Result<Vec<study::FlutterCaseResult>> {
+    Ok(study::run_flutter_cases(&cases?, 0))
+}
+
+/// A case of a study: the model and sweep that `build` makes, labelled.
+fn case(
+    label: String,
+    build: Result<(flexwing::Model, flutter::StabilityParams)>,
+) -> Result<study::FlutterCase> {
+    let (model, params) = build?;
+    Ok(study::FlutterCase {
+        label,
+        model,
+        options: SystemOptions::default(),
+        params,
     })
-}
-
-/// Speeds where tabulated damping changes sign, by linear interpolation: (speed, onset?).
-fn zero_crossings(points: &[(f64, f64)]) -> Vec<(f64, bool)> {
-    points
-        .windows(2)
-        .filter(|w| (w[0].1 < 0.0) != (w[1].1 < 0.0))
-        .map(|w| {
-            let ((x0, y0), (x1, y1)) = (w[0], w[1]);
-            (x0 - y0 * (x1 - x0) / (y1 - y0), y0 < 0.0)
-        })
-        .collect()
-}
-
-/// First flutter onset at one angle of attack: speed [m/s], frequency [rad/s], and the static
-/// tip u3 there [m] at the tip node and at the last element's centre (the paper's measure).
-#[derive(Clone, Copy)]
-struct FlutterOnset {
-    speed: f64,
-    frequency: f64,
-    tip_node: f64,
-    tip_element: f64,
-    /// False if the crossing speed is the grid speed (root finding failed).
-    refined: bool,
-}
-
-/// The lowest flutter onset of a sweep.
-fn first_flutter_onset(r: &flutter::StabilityResult) -> Option<FlutterOnset> {
-    let c = r
-        .crossings
-        .iter()
-        .filter(|c| c.kind == flutter::InstabilityKind::Flutter && c.onset)
-        .min_by(|a, b| a.speed.total_cmp(&b.speed))?;
-    let at = |f: fn(&flutter::SpeedPoint) -> f64| {
-        let pts: Vec<(f64, f64)> = r.points.iter().map(|p| (p.speed, f(p))).collect();
-        interpolate(&pts, c.speed).unwrap_or(f64::NAN)
-    };
-    Some(FlutterOnset {
-        speed: c.speed,
-        frequency: c.frequency,
-        tip_node: at(|p| p.max_displacement[2]),
-        tip_element: at(|p| p.max_element_displacement[2]),
-        refined: c.refined,
-    })
-}
-
-/// One sweep of a study: its first flutter onset, a note of what went wrong (if anything), and
-/// the static tip displacement (last element's centre) against speed.
-struct StudyRun {
-    onset: Option<FlutterOnset>,
-    note: Option<String>,
-    tip_curve: Vec<(f64, f64)>,
-}
-
-/// Run one sweep of a study and take its first flutter onset; anything that went wrong (the
-/// case could not be built or swept, speeds that failed, an unrefined crossing) is described in
-/// the returned note, labelled with `case`, so the study reports it instead of hiding it.
-fn onset_of(
-    case: &str,
-    build: impl FnOnce() -> Result<(flexwing::Model, flutter::StabilityParams)>,
-) -> StudyRun {
-    let run = || -> Result<flutter::StabilityResult> {
-        let (m, params) = build()?;
-        Ok(flutter::sweep(&m, &SystemOptions::default(), &params)?)
-    };
-    match run() {
-        Err(e) => StudyRun {
-            onset: None,
-            note: Some(format!("{case}: sweep failed: {e:#}")),
-            tip_curve: Vec::new(),
-        },
-        Ok(r) => {
-            let onset = first_flutter_onset(&r);
-            let mut notes = Vec::new();
-            if !r.failures.is_empty() {
-                let speeds: Vec<String> = r.failures.iter().map(|(u, _)| format!("{u}")).collect();
-                notes.push(format!(
-                    "{} speeds failed ({} m/s; first error: {})",
-                    r.failures.len(),
-                    speeds.join(", "),
-                    r.failures[0].1
-                ));
-            }
-            if onset.is_some_and(|o| !o.refined) {
-                notes.push("onset speed not refined (grid value)".into());
-            }
-            let note = (!notes.is_empty()).then(|| format!("{case}: {}", notes.join("; ")));
-            StudyRun {
-                onset,
-                note,
-                tip_curve: r
-                    .points
-                    .iter()
-                    .map(|p| (p.speed, p.max_element_displacement[2]))
-                    .collect(),
-            }
-        }
-    }
 }
 
 /// Append the problems of a study to the report (nothing if there were none).

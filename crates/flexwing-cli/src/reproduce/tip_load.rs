@@ -54,7 +54,6 @@ pub(super) fn tip_load_flutter(
     report: &mut String,
 ) -> Result<(serde_json::Value, Vec<FlutterOnset>)> {
     use crate::paper_data::*;
-    use rayon::prelude::*;
     let variants = [
         TipLoadVariant {
             label: "baseline (psi = 0, straight)",
@@ -81,15 +80,15 @@ pub(super) fn tip_load_flutter(
     let jobs: Vec<(usize, f64)> = (0..variants.len())
         .flat_map(|v| loads.iter().map(move |&l| (v, l)))
         .collect();
-    let runs: Vec<StudyRun> = jobs
-        .par_iter()
+    let cases = jobs
+        .iter()
         .map(|&(v, load)| {
-            faer::set_global_parallelism(faer::Par::Seq);
-            let case = format!("{}, tip load {load} N", variants[v].label);
-            onset_of(&case, || tip_load_case(load, variants[v].edit))
+            let label = format!("{}, tip load {load} N", variants[v].label);
+            case(label, tip_load_case(load, variants[v].edit))
         })
         .collect();
-    let problems: Vec<String> = runs.iter().filter_map(|r| r.note.clone()).collect();
+    let runs = run_cases(cases)?;
+    let problems: Vec<String> = runs.iter().filter_map(|r| r.note()).collect();
     let results: Vec<Option<FlutterOnset>> = runs.iter().map(|r| r.onset).collect();
     let _ = writeln!(
         report,
@@ -271,17 +270,16 @@ pub(super) fn fig6(
     upward: &[FlutterOnset],
 ) -> Result<serde_json::Value> {
     use crate::paper_data::*;
-    use rayon::prelude::*;
     let loads: Vec<f64> = (1..=18).map(|i| -2.5 * i as f64).collect();
-    let runs: Vec<StudyRun> = loads
-        .par_iter()
+    let cases = loads
+        .iter()
         .map(|&load| {
-            faer::set_global_parallelism(faer::Par::Seq);
-            let case = format!("downward tip load {} N", -load);
-            onset_of(&case, || tip_load_case(load, |_| {}))
+            let label = format!("downward tip load {} N", -load);
+            case(label, tip_load_case(load, |_| {}))
         })
         .collect();
-    let problems: Vec<String> = runs.iter().filter_map(|r| r.note.clone()).collect();
+    let runs = run_cases(cases)?;
+    let problems: Vec<String> = runs.iter().filter_map(|r| r.note()).collect();
     let mut line: Vec<(f64, f64)> = runs
         .iter()
         .filter_map(|r| r.onset)

@@ -10,7 +10,7 @@ use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
 
 use crate::element::{var, ElementConstants, NX};
 use crate::peters::InflowMatrices;
-use crate::rotation::{c_derivatives, c_matrix, contract_t, rescale, rescale_jacobian};
+use crate::rotation::{c_derivatives, c_matrix, contract_t};
 use crate::scalar::{mat3, Scalar};
 
 /// Airfoil and air data of a lifting element.
@@ -24,7 +24,9 @@ pub struct AeroConstants {
     pub ac_arm: f64,
     /// Lift-curve slope a0 [1/rad].
     pub lift_slope: f64,
+    /// Lift coefficient at zero effective angle of attack, c_l0 of eq. (5.3).
     pub cl0: f64,
+    /// Profile drag coefficient c_d0 of eq. (5.6) (drag acts along -B2).
     pub cd0: f64,
     /// Moment coefficient about the aerodynamic centre.
     pub cm0: f64,
@@ -34,6 +36,7 @@ pub struct AeroConstants {
     /// Distance from the reference axis aft to the point whose upwash drives the suction [m]:
     /// -d (mid-chord, the thin-airfoil suction) or b/2 - d (3/4-chord, f2 = Lc·αe of eq. 5.6).
     pub suction_point: f64,
+    /// Peters inflow matrices A, b, c of eq. (5.8); their size is the number of inflow states.
     pub inflow: InflowMatrices,
 }
 
@@ -122,7 +125,7 @@ pub fn residual<T: Scalar>(
         lambda0 += *l * T::of(0.5 * bi);
     }
     let (fb, mb) = section_loads(a, density, &vel, &omg, &veld, &omgd, lambda0);
-    let t = c_matrix(&rescale(&v(x, var::THETA))).transpose() * mat3::<T>(&k.c_ab);
+    let t = c_matrix(&v(x, var::THETA)).transpose() * mat3::<T>(&k.c_ab);
     let hl = T::of(0.5 * k.length * load_factor);
     let fa = t * fb * hl;
     let ma = t * mb * hl;
@@ -148,16 +151,25 @@ pub fn residual<T: Scalar>(
 /// inflow rows likewise.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AeroJacobians {
+    /// d(eq)/dx (12 x 18): the load terms -ΔL/2 T f_B, -ΔL/2 T m_B (a-components) with respect
+    /// to θ (through T) and to P, H (through V, Ω).
     pub eq_x: SMatrix<f64, 12, NX>,
+    /// d(eq)/dẋ (12 x 18): apparent-mass terms, through the rates of P, H (V̇3, Ω̇1 in Lnc, M_ref).
     pub eq_xdot: SMatrix<f64, 12, NX>,
+    /// d(eq)/dλ (12 x n): the inflow enters the loads through λ0 = ½ bᵀ λ.
     pub eq_lambda: DMatrix<f64>,
+    /// d(inflow)/dx (n x 18): the λ V2/b term of eq. (5.8) through P, H (zero at λ = 0).
     pub inflow_x: DMatrix<f64>,
+    /// d(inflow)/dẋ (n x 18): the forcing -c ẇ_3/4 of eq. (5.8) through the rates of P, H.
     pub inflow_xdot: DMatrix<f64>,
+    /// d(inflow)/dλ (n x n): (V2/b) I, eq. (5.8).
     pub inflow_lambda: DMatrix<f64>,
+    /// d(inflow)/dλ̇ (n x n): the Peters matrix A, eq. (5.8).
     pub inflow_lambdadot: DMatrix<f64>,
 }
 
 impl AeroJacobians {
+    /// All-zero Jacobians for an element with `n` inflow states.
     pub fn zeros(n: usize) -> Self {
         Self {
             eq_x: SMatrix::zeros(),
@@ -230,16 +242,14 @@ pub fn jacobians(
     g.fixed_view_mut::<3, 3>(0, 3).copy_from(&m12);
     g.fixed_view_mut::<3, 3>(3, 0).copy_from(&m21);
     g.fixed_view_mut::<3, 3>(3, 3).copy_from(&m22);
-    let theta = v(x, var::THETA);
-    let c = rescale(&theta);
+    let c = v(x, var::THETA);
     let t = c_matrix(&c).transpose() * k.c_ab;
     let mut tt = SMatrix::<f64, 6, 6>::zeros();
     tt.fixed_view_mut::<3, 3>(0, 0).copy_from(&t);
     tt.fixed_view_mut::<3, 3>(3, 3).copy_from(&t);
     let hl = 0.5 * k.length * load_factor;
     let dc = c_derivatives(&c);
-    let gm = rescale_jacobian(&theta);
-    let t_th = |y: &Vector3<f64>| -> Matrix3<f64> { contract_t(&dc, &(k.c_ab * y)) * gm };
+    let t_th = |y: &Vector3<f64>| -> Matrix3<f64> { contract_t(&dc, &(k.c_ab * y)) };
     let e_th_f = -t_th(&fb) * hl;
     let e_th_m = -t_th(&mb) * hl;
     let e_ph = -(tt * yz * g) * hl;

@@ -26,7 +26,7 @@ use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::rotation::{
     c_derivatives, c_matrix, contract, contract_t, q_derivatives, q_inverse, q_inverse_derivatives,
-    q_matrix, rescale, rescale_jacobian, rescale_rate_jacobian,
+    q_matrix,
 };
 use crate::scalar::{mat3, skew, vec3, Scalar};
 
@@ -37,23 +37,37 @@ pub const NR: usize = 30;
 
 /// Offsets of the unknown groups inside `x_e`.
 pub mod var {
+    /// Displacement u of the midpoint (a).
     pub const U: usize = 0;
+    /// Rotation parameters θ (a).
     pub const THETA: usize = 3;
+    /// Internal force F (B).
     pub const F: usize = 6;
+    /// Internal moment M (B).
     pub const M: usize = 9;
+    /// Linear momentum P (B).
     pub const P: usize = 12;
+    /// Angular momentum H (B).
     pub const H: usize = 15;
 }
 
 /// Offsets of the residual groups.
 pub mod row {
+    /// Force compatibility at the start node, eq. (3.4).
     pub const COMPAT_F_START: usize = 0;
+    /// Moment compatibility at the start node, eq. (3.5).
     pub const COMPAT_M_START: usize = 3;
+    /// Force compatibility at the end node, eq. (3.4).
     pub const COMPAT_F_END: usize = 6;
+    /// Moment compatibility at the end node, eq. (3.5).
     pub const COMPAT_M_END: usize = 9;
+    /// Linear momentum-velocity relation f_P, eq. (3.6).
     pub const F_P: usize = 12;
+    /// Angular momentum-velocity relation f_H, eq. (3.7).
     pub const F_H: usize = 15;
+    /// Force and moment equilibrium contributions to the start node, eqs. (3.2)-(3.3).
     pub const EQ_START: usize = 18;
+    /// Force and moment equilibrium contributions to the end node, eqs. (3.2)-(3.3).
     pub const EQ_END: usize = 24;
 }
 
@@ -74,11 +88,13 @@ pub struct ElementConstants {
     pub mu: f64,
     /// First mass moment per length, b-components (M21 = (mu xi)~) [kg].
     pub first_moment: Vector3<f64>,
-    /// Dead distributed force and moment per length, a-components.
+    /// Dead distributed force per length, a-components [N/m].
     pub dead_force: Vector3<f64>,
+    /// Dead distributed moment per length, a-components [N m/m].
     pub dead_moment: Vector3<f64>,
-    /// Follower distributed force and moment per length, B-components.
+    /// Follower distributed force per length, B-components [N/m].
     pub follower_force: Vector3<f64>,
+    /// Follower distributed moment per length, B-components [N m/m].
     pub follower_moment: Vector3<f64>,
 }
 
@@ -127,23 +143,6 @@ fn put<T: Scalar>(out: &mut [T], i: usize, y: &Vector3<T>) {
     out[i + 2] = y[2];
 }
 
-/// WM parameters and their rate from the state parameters and rate (§1.3 option 2).
-fn rescale_with_rate<T: Scalar>(
-    theta: &Vector3<T>,
-    thetadot: &Vector3<T>,
-) -> (Vector3<T>, Vector3<T>) {
-    let q = theta.dot(theta);
-    let norm = q.re().max(0.0).sqrt();
-    if norm <= 4.0 {
-        return (*theta, *thetadot);
-    }
-    let c = rescale(theta);
-    let m = (((norm / 4.0).floor() + 1.0) / 2.0).floor();
-    let s = T::one() - T::of(8.0 * m) / q.sqrt();
-    let g = theta * ((T::one() - s) / q);
-    (c, thetadot * s + theta * g.dot(thetadot))
-}
-
 /// Element residual, eqs. (3.2)-(3.7) with the loads of §3.4, generic over the scalar type.
 pub fn residual<T: Scalar>(
     k: &ElementConstants,
@@ -157,7 +156,7 @@ pub fn residual<T: Scalar>(
     let (udot, thetadot, pdot, hdot) = (v(xdot, 0), v(xdot, 3), v(xdot, 12), v(xdot, 15));
     let hl = T::of(0.5 * k.length);
     let cab: Matrix3<T> = mat3(&k.c_ab);
-    let (c, cdot) = rescale_with_rate(&theta, &thetadot);
+    let (c, cdot) = (theta, thetadot);
     let cm = c_matrix(&c);
     let qm = q_matrix(&c);
     let t = cm.transpose() * cab; // C^aB
@@ -229,10 +228,7 @@ pub fn jacobians(
     let hl = 0.5 * k.length;
     let cab = k.c_ab;
     let cba = cab.transpose();
-    let gm = rescale_jacobian(&theta);
-    let ggm = rescale_rate_jacobian(&theta, &thetadot);
-    let c = rescale(&theta);
-    let cdot = gm * thetadot;
+    let (c, cdot) = (theta, thetadot);
     let cm = c_matrix(&c);
     let ct = cm.transpose();
     let qm = q_matrix(&c);
@@ -253,14 +249,14 @@ pub fn jacobians(
     let omt = skew(&om);
     let e1 = Vector3::x();
     let lam = load.factor;
-    // [T_,theta y] = [T_,c y] G
-    let t_th = |y: &Vector3<f64>| contract_t(&dc, &(cab * y)) * gm;
+    // [T_,theta y]: columns (dC/dc_k)^T C^ab y.
+    let t_th = |y: &Vector3<f64>| contract_t(&dc, &(cab * y));
     let dq_cdot = contract(&dq, &cdot);
     // d(Tdot y)/dtheta at fixed thetadot (see module docs of rotation and eq. 1.4).
     let tdot_th = |y: &Vector3<f64>| {
         let z = cab * y;
         let zt = skew(&z);
-        (contract_t(&dc, &w.cross(&z)) - ct * zt * dq_cdot) * gm - ct * zt * qm * ggm
+        contract_t(&dc, &w.cross(&z)) - ct * zt * dq_cdot
     };
     let tdot_mat = ct * skew(&w) * cab;
 
@@ -273,7 +269,7 @@ pub fn jacobians(
     let df_th = -t_th(&(e1 + gamma)) * hl;
     let df_f = -t * s11 * hl;
     let df_m = -t * s12 * hl;
-    let dm_th = -contract(&dqi, &(cab * kappa)) * gm * hl;
+    let dm_th = -contract(&dqi, &(cab * kappa)) * hl;
     let dm_f = -qinv * cab * s21 * hl;
     let dm_m = -qinv * cab * s22 * hl;
     for (rf, rm, sign) in [
@@ -301,11 +297,11 @@ pub fn jacobians(
         a,
         row::F_H,
         var::THETA,
-        &(-cba * ((contract(&dc, &om) + dq_cdot) * gm + qm * ggm)),
+        &(-cba * (contract(&dc, &om) + dq_cdot)),
     );
     set(a, row::F_H, var::P, &m21);
     set(a, row::F_H, var::H, &m22);
-    set(b, row::F_H, var::THETA, &(-cba * qm * gm));
+    set(b, row::F_H, var::THETA, &(-cba * qm));
 
     // Equilibrium contributions, eqs. (3.2)-(3.3).
     let dfa_th = t_th(&k.follower_force) * lam;
@@ -515,7 +511,7 @@ mod tests {
 
     #[test]
     fn analytic_jacobian_matches_complex_step_beyond_pi() {
-        // |theta| > 4 exercises the rescaled chart (rotations beyond 180 degrees).
+        // |c| > 4: parameters outside the principal range (a state between chart switches).
         for seed in 10..16 {
             check_state(seed, 5.0);
         }

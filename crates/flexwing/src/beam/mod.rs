@@ -8,7 +8,7 @@ use std::sync::LazyLock;
 
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
-use crate::rotation::{c_derivatives, c_matrix, contract_t, rescale, rescale_jacobian};
+use crate::rotation::{c_derivatives, c_matrix, contract_t, nearest_chart, other_chart_jacobian};
 use crate::scalar::{mat3, vec3, Scalar};
 use crate::system::component::{Component, JacobianSink, Rows, StateView};
 use crate::system::layout::{ElementBlock, NodeBlock};
@@ -45,6 +45,7 @@ impl BeamElement {
         }
     }
 
+    /// The element's constants (geometry, section, loads).
     pub fn constants(&self) -> &ElementConstants {
         &self.constants
     }
@@ -77,17 +78,17 @@ impl Component for BeamElement {
         let mut re = [T::zero(); NR];
         element::residual(&self.constants, &LoadState::of(inputs), &xe, &xde, &mut re);
         r.add_slice(o, &re[..NX]);
+        // The node terms ∓û, ∓θ̂ of eq. (3.9); θ̂ in the chart of the element's θ (§1.3).
+        let theta_e = x.vec3(self.block.theta());
+        for (node, row, sign) in [(self.nodes[0], o, -1.0), (self.nodes[1], o + 6, 1.0)] {
+            let Some(n) = node.displacement() else {
+                continue;
+            };
+            let (theta_n, _) = nearest_chart(&x.vec3(n + 3), &theta_e);
+            r.add_vec3(row, &(x.vec3(n) * T::of(sign)));
+            r.add_vec3(row + 3, &(theta_n * T::of(sign)));
+        }
         let [start, end] = self.nodes;
-        if let Some(n) = start.displacement() {
-            for i in 0..6 {
-                r.add(o + i, -x.get(n + i));
-            }
-        }
-        if let Some(n) = end.displacement() {
-            for i in 0..6 {
-                r.add(o + 6 + i, x.get(n + i));
-            }
-        }
         r.add_slice(start.start(), &re[18..24]);
         r.add_slice(end.start(), &re[24..30]);
     }
@@ -130,14 +131,23 @@ impl Component for BeamElement {
                 }
             }
         }
-        if let Some(n) = self.nodes[0].displacement() {
-            for i in 0..6 {
-                jac.dx(o + i, n + i, -1.0);
+        let theta_e = x.vec3(self.block.theta());
+        for (node, row, sign) in [(self.nodes[0], o, -1.0), (self.nodes[1], o + 6, 1.0)] {
+            let Some(n) = node.displacement() else {
+                continue;
+            };
+            for i in 0..3 {
+                jac.dx(row + i, n + i, sign);
             }
-        }
-        if let Some(n) = self.nodes[1].displacement() {
-            for i in 0..6 {
-                jac.dx(o + 6 + i, n + i, 1.0);
+            let theta_n = x.vec3(n + 3);
+            let g = match nearest_chart(&theta_n, &theta_e) {
+                (_, true) => other_chart_jacobian(&theta_n) * sign,
+                (_, false) => Matrix3::identity() * sign,
+            };
+            for i in 0..3 {
+                for j in 0..3 {
+                    jac.dx(row + 3 + i, n + 3 + j, g[(i, j)]);
+                }
             }
         }
     }
@@ -146,11 +156,13 @@ impl Component for BeamElement {
 /// Concentrated loads at a node, summed (theory.md §3.8).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct NodeLoad {
-    /// Dead force and moment (a) [N, N m].
+    /// Dead force (a) [N].
     pub dead_force: Vector3<f64>,
+    /// Dead moment (a) [N m].
     pub dead_moment: Vector3<f64>,
-    /// Follower force and moment, in the undeformed frame `c_ab` carried by the node's rotation.
+    /// Follower force, in the undeformed frame `c_ab` carried by the node's rotation [N].
     pub follower_force: Vector3<f64>,
+    /// Follower moment, likewise [N m].
     pub follower_moment: Vector3<f64>,
     /// Undeformed frame used for follower loads (from an adjacent element).
     pub c_ab: Matrix3<f64>,
@@ -172,6 +184,7 @@ pub struct NodeConditions {
 }
 
 impl NodeConditions {
+    /// Node `index` with its unknowns (free or clamped) and its concentrated loads.
     pub fn new(index: usize, block: NodeBlock, load: NodeLoad) -> Self {
         Self { index, block, load }
     }
@@ -200,7 +213,7 @@ impl Component for NodeConditions {
         let mut m: Vector3<T> = vec3(&nl.dead_moment);
         if nl.has_follower() {
             let t = match self.block.rotation() {
-                Some(th) => c_matrix(&rescale(&x.vec3(th))).transpose() * mat3::<T>(&nl.c_ab),
+                Some(th) => c_matrix(&x.vec3(th)).transpose() * mat3::<T>(&nl.c_ab),
                 None => mat3::<T>(&nl.c_ab),
             };
             f += t * vec3::<T>(&nl.follower_force);
@@ -230,11 +243,10 @@ impl Component for NodeConditions {
         };
         let nl = &self.load;
         let theta = x.vec3(th);
-        let dc = c_derivatives(&rescale(&theta));
-        let g = rescale_jacobian(&theta);
+        let dc = c_derivatives(&theta);
         let lam = -inputs.load_factor;
-        let df = contract_t(&dc, &(nl.c_ab * nl.follower_force)) * g * lam;
-        let dm = contract_t(&dc, &(nl.c_ab * nl.follower_moment)) * g * lam;
+        let df = contract_t(&dc, &(nl.c_ab * nl.follower_force)) * lam;
+        let dm = contract_t(&dc, &(nl.c_ab * nl.follower_moment)) * lam;
         for (r0, blk) in [(o, df), (o + 3, dm)] {
             for i in 0..3 {
                 for j in 0..3 {

@@ -52,6 +52,7 @@ pub struct Inputs {
     /// Load factor λ of a continuation: multiplies every applied load, gravity and the airloads
     /// (1 = the full load).
     pub load_factor: f64,
+    /// Flight condition: motion v_a, ω_a of frame a, air density and gravity (a-components).
     pub flight: FlightCondition,
     /// Control-surface deflections [rad], one per control of the system
     /// ([`crate::system::System::n_controls`]; none yet: flaps come with the aircraft).

@@ -25,7 +25,9 @@ pub enum BlockKind {
     Inflow(usize),
     /// States of another component: its name and the names of its unknowns.
     Other {
+        /// Name of the component that declared the block.
         owner: String,
+        /// Name of each unknown of the block, in order.
         unknowns: Vec<String>,
     },
 }
@@ -33,7 +35,9 @@ pub enum BlockKind {
 /// One contiguous block of unknowns.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Block {
+    /// What the block belongs to.
     pub kind: BlockKind,
+    /// Indices of its unknowns (and equations) in the state vector.
     pub range: Range<usize>,
 }
 
@@ -51,21 +55,33 @@ impl ElementBlock {
     pub fn start(&self) -> usize {
         self.offset
     }
+    /// First of the displacement u (a, m); row: start-node displacement compatibility f_F^-,
+    /// eqs. (3.4), (3.9).
     pub fn u(&self) -> usize {
         self.offset
     }
+    /// First of the rotation parameters θ (a); row: start-node rotation compatibility f_M^-,
+    /// eqs. (3.5), (3.9).
     pub fn theta(&self) -> usize {
         self.offset + 3
     }
+    /// First of the internal force F (B, N), stored as F / s_F; row: end-node displacement
+    /// compatibility f_F^+.
     pub fn force(&self) -> usize {
         self.offset + 6
     }
+    /// First of the internal moment M (B, N m), stored as M / s_F; row: end-node rotation
+    /// compatibility f_M^+.
     pub fn moment(&self) -> usize {
         self.offset + 9
     }
+    /// First of the linear momentum P per length (B, kg/s); row: velocity kinematics f_P,
+    /// eq. (3.6).
     pub fn p(&self) -> usize {
         self.offset + 12
     }
+    /// First of the angular momentum H per length (B, kg m/s); row: angular-velocity kinematics
+    /// f_H, eq. (3.7).
     pub fn h(&self) -> usize {
         self.offset + 15
     }
@@ -74,6 +90,7 @@ impl ElementBlock {
         debug_assert!(i < Self::LEN);
         self.offset + i
     }
+    /// Indices of the element's 18 unknowns (and equations).
     pub fn range(&self) -> Range<usize> {
         self.offset..self.offset + Self::LEN
     }
@@ -83,9 +100,15 @@ impl ElementBlock {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NodeBlock {
     /// `[û, θ̂]` (a) of a free node or joint.
-    Free { offset: usize },
+    Free {
+        /// Index of the first unknown, û1.
+        offset: usize,
+    },
     /// Support reactions `[F^r, M^r]` (a) of a clamped node (its û, θ̂ are the prescribed zeros).
-    Clamped { offset: usize },
+    Clamped {
+        /// Index of the first unknown, F^r1.
+        offset: usize,
+    },
 }
 
 impl NodeBlock {
@@ -97,6 +120,7 @@ impl NodeBlock {
             Self::Free { offset } | Self::Clamped { offset } => offset,
         }
     }
+    /// True for a clamped node (reaction unknowns), false for a free one.
     pub fn is_clamped(&self) -> bool {
         matches!(self, Self::Clamped { .. })
     }
@@ -118,6 +142,7 @@ impl NodeBlock {
             Self::Free { .. } => None,
         }
     }
+    /// Indices of the node's 6 unknowns (and equilibrium equations (3.8)).
     pub fn range(&self) -> Range<usize> {
         self.start()..self.start() + Self::LEN
     }
@@ -267,10 +292,12 @@ impl StateLayout {
         &self.blocks
     }
 
+    /// Number of beam elements.
     pub fn n_elements(&self) -> usize {
         self.elements.len()
     }
 
+    /// Number of nodes (free and clamped).
     pub fn n_nodes(&self) -> usize {
         self.nodes.len()
     }
@@ -339,12 +366,13 @@ impl StateLayout {
 
     /// Indices of every rotation-parameter unknown (element θ and free-node θ̂).
     pub fn rotation_indices(&self) -> impl Iterator<Item = usize> + '_ {
-        let el = self.elements.iter().flat_map(|b| b.theta()..b.theta() + 3);
-        let nodes = self
-            .nodes
-            .iter()
-            .filter_map(|b| b.rotation())
-            .flat_map(|o| o..o + 3);
+        self.rotation_sets().flat_map(|o| o..o + 3)
+    }
+
+    /// First index of every set of three rotation parameters (element θ, then free-node θ̂).
+    pub fn rotation_sets(&self) -> impl Iterator<Item = usize> + '_ {
+        let el = self.elements.iter().map(|b| b.theta());
+        let nodes = self.nodes.iter().filter_map(|b| b.rotation());
         el.chain(nodes)
     }
 

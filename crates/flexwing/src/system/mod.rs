@@ -52,14 +52,23 @@ pub struct System {
     has_aerodynamics: bool,
 }
 
-/// Physical (unscaled) unknowns of one element.
+/// Physical (unscaled) unknowns of one element (theory.md §3.2).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct ElementState {
+    /// Displacement of the element midpoint (a) [m].
     pub u: Vector3<f64>,
+    /// Wiener-Milenkovic parameters of the section rotation (a), in whichever of the two
+    /// charts the solver holds them (|θ| ≤ [`CHART_SWITCH`](crate::rotation::CHART_SWITCH));
+    /// [`rotation::principal`](crate::rotation::principal) and
+    /// [`rotation::rotation_vector`](crate::rotation::rotation_vector) give unambiguous forms.
     pub theta: Vector3<f64>,
+    /// Internal force (B) [N].
     pub force: Vector3<f64>,
+    /// Internal moment (B) [N m].
     pub moment: Vector3<f64>,
+    /// Linear momentum per unit length (B) [kg m/s / m].
     pub p: Vector3<f64>,
+    /// Angular momentum per unit length (B) [kg m²/s / m].
     pub h: Vector3<f64>,
 }
 
@@ -67,10 +76,14 @@ pub struct ElementState {
 /// or support reactions (clamped node; then u and theta are the prescribed zeros).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct NodeState {
+    /// Displacement (a) [m].
     pub u: Vector3<f64>,
+    /// Wiener-Milenkovic parameters of the rotation (a), in either chart: see
+    /// [`ElementState::theta`].
     pub theta: Vector3<f64>,
-    /// Reaction force and moment of the support on the structure (a), zero for a free node.
+    /// Reaction force of the support on the structure (a) [N], zero for a free node.
     pub reaction_force: Vector3<f64>,
+    /// Reaction moment of the support on the structure (a) [N m], zero for a free node.
     pub reaction_moment: Vector3<f64>,
 }
 
@@ -501,6 +514,48 @@ impl System {
         self.layout.rotation_indices()
     }
 
+    /// Move every set of rotation parameters of the (scaled) state `x` with |c| >
+    /// [`CHART_SWITCH`](crate::rotation::CHART_SWITCH) to the other chart (§1.3): the same
+    /// rotations, bounded parameters. Solvers call this after every update of the unknowns; the
+    /// residual compares nearby rotations in one chart, so its roots do not depend on the charts
+    /// and no approximation is made. Returns true if any set moved.
+    pub fn switch_charts(&self, x: &mut [f64]) -> bool {
+        let cs = self.layout.column_scale();
+        let mut moved = false;
+        for o in self.layout.rotation_sets() {
+            let c = Vector3::new(x[o] * cs[o], x[o + 1] * cs[o + 1], x[o + 2] * cs[o + 2]);
+            if c.norm() > crate::rotation::CHART_SWITCH {
+                let twin = crate::rotation::other_chart(&c);
+                for i in 0..3 {
+                    x[o + i] = twin[i] / cs[o + i];
+                }
+                moved = true;
+            }
+        }
+        moved
+    }
+
+    /// Express every set of rotation parameters of `x` in the chart nearer the same set of
+    /// `reference` (both scaled states of this system), e.g. the state of the previous time step
+    /// in the charts of the current one before rates are formed from their difference. Returns
+    /// true if any set moved.
+    pub fn align_charts(&self, x: &mut [f64], reference: &[f64]) -> bool {
+        let cs = self.layout.column_scale();
+        let mut moved = false;
+        for o in self.layout.rotation_sets() {
+            let get =
+                |v: &[f64]| Vector3::new(v[o] * cs[o], v[o + 1] * cs[o + 1], v[o + 2] * cs[o + 2]);
+            let (c, twin) = crate::rotation::nearest_chart(&get(x), &get(reference));
+            if twin {
+                for i in 0..3 {
+                    x[o + i] = c[i] / cs[o + i];
+                }
+                moved = true;
+            }
+        }
+        moved
+    }
+
     /// Number of inflow states in the system.
     pub fn n_inflow(&self) -> usize {
         self.layout.n_inflow()
@@ -511,10 +566,12 @@ impl System {
         self.has_aerodynamics
     }
 
+    /// Number of beam elements.
     pub fn n_elements(&self) -> usize {
         self.layout.n_elements()
     }
 
+    /// Number of nodes.
     pub fn n_nodes(&self) -> usize {
         self.layout.n_nodes()
     }
