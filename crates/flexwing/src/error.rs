@@ -32,6 +32,24 @@ pub enum SolveError {
         /// Load factor λ at which the residual was evaluated; NaN where there is no load stepping.
         load_factor: f64,
     },
+    /// The bending correction of an element is outside the range where it improves on the plain
+    /// element (see [`crate::beam::element::CHORD_CORRECTION_LIMIT`]).
+    #[error(
+        "element {element}: the bending correction turns its chord by {angle:.3} rad, beyond \
+         its range ({limit} rad): the mesh is too coarse for this load. Refine the mesh (elements \
+         about {suggested_length:.3e} m long here), or switch the correction off (deck \
+         solver.bending_correction = false, CLI --plain-element)"
+    )]
+    MeshTooCoarse {
+        /// Index of the element with the largest correction angle.
+        element: usize,
+        /// Its correction angle |γ_c| [rad].
+        angle: f64,
+        /// The limit [rad].
+        limit: f64,
+        /// An element length [m] that would bring it to half the limit (γ_c ∝ ΔL²).
+        suggested_length: f64,
+    },
     /// The eigen-solver failed.
     #[error("eigenvalue solve failed: {0}")]
     Eigen(String),

@@ -327,6 +327,7 @@ impl Transient {
         // The charts of the rotation parameters stay those of `state` during the step, so that
         // q_{n+1} − q_n is a difference in one chart; they switch after it (§1.3).
         let report = newton::solve(&problem, &self.structure, &mut y, newton)?;
+        self.system.check_chord_correction(&y)?;
         state.copy_from_slice(&y);
         self.system.switch_charts(state);
         Ok(report)

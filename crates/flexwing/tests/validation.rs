@@ -466,3 +466,105 @@ mod failures {
         assert!(static_solve::solve(&sys, &SteadyParams::default(), None).is_err());
     }
 }
+
+/// An inextensible member (rigid EA and GA) is never longer than itself: issue 8 found the
+/// bending correction, then a shear flexibility, putting the tip of a 16 m wing 108.7 m from
+/// its root. The correction is now a rotation of the chord (it keeps the chord length) and is
+/// refused beyond its range (`SolveError::MeshTooCoarse`).
+mod inextensible {
+    use super::*;
+    use flexwing::beam::element::CHORD_CORRECTION_LIMIT;
+    use flexwing::SolveError;
+
+    /// Largest element chord |r_{j+1} − r_j| / ΔL of a solution (1 for an inextensible member).
+    fn largest_chord_ratio(m: &Model, sys: &System, x: &[f64]) -> f64 {
+        let r = sys.deformed_nodes(x);
+        m.elements
+            .iter()
+            .map(|el| (r[el.nodes[1]] - r[el.nodes[0]]).norm() / el.length)
+            .fold(0.0, f64::max)
+    }
+
+    /// Solve the shipped wing (rigid EA and GA) under gravity `g` [m/s^2] and a tip force.
+    fn loaded_wing(
+        n: usize,
+        g: f64,
+        tip: Vector3<f64>,
+        follower: bool,
+        options: &SystemOptions,
+    ) -> (
+        Model,
+        System,
+        Result<flexwing::static_solve::SteadySolution, SolveError>,
+    ) {
+        let mut m = hale_wing(n);
+        m.gravity = Vector3::new(0.0, 0.0, -g);
+        m.point_loads.push(PointLoad {
+            node: n,
+            force: tip,
+            moment: Vector3::zeros(),
+            follower,
+        });
+        let sys = System::with_options(&m, options).unwrap();
+        let params = SteadyParams {
+            load_steps: 20,
+            ..Default::default()
+        };
+        let sol = static_solve::solve(&sys, &params, None);
+        (m, sys, sol)
+    }
+
+    #[test]
+    fn huge_gravity_is_refused_on_a_coarse_mesh_and_hangs_within_the_length_on_a_fine_one() {
+        // The issue's case: gravity.g = 1e5 on the shipped 8-element wing.
+        let (_, _, sol) = loaded_wing(8, 1e5, Vector3::zeros(), false, &CORRECTED);
+        match sol {
+            Err(SolveError::MeshTooCoarse { angle, limit, .. }) => {
+                assert!(angle > limit && limit == CHORD_CORRECTION_LIMIT)
+            }
+            other => panic!("expected MeshTooCoarse, got {other:?}"),
+        }
+        // The plain element and a fine corrected mesh give a wing hanging almost straight down
+        // (10^4 g: the root boundary layer sqrt(EI/(mu g L)) is 5 cm), never longer than 16 m.
+        for (n, options) in [(8, PLAIN), (32, PLAIN), (256, CORRECTED)] {
+            let (m, sys, sol) = loaded_wing(n, 1e5, Vector3::zeros(), false, &options);
+            let sol = sol.unwrap_or_else(|e| panic!("{n} elements: {e}"));
+            assert!(largest_chord_ratio(&m, &sys, &sol.x) <= 1.0 + 1e-9);
+            let tip = sys.deformed_nodes(&sol.x)[n];
+            assert!(tip.norm() <= 16.0 * (1.0 + 1e-9), "{n}: tip {tip}");
+            assert!(tip[2] < -15.8 && tip[0].abs() < 0.3, "{n}: tip {tip}");
+        }
+    }
+
+    #[test]
+    fn no_load_makes_an_inextensible_member_longer_than_itself() {
+        // Tip forces from 1e-2 to 1e9 N in several directions, dead and follower, on both
+        // elements: every solve either is an error or keeps every chord within its length.
+        let mut solved = 0;
+        let mut refused = 0;
+        for k in -2..=9 {
+            for dir in [
+                Vector3::new(0.0, 0.0, 1.0),
+                Vector3::new(1.0, 0.0, 0.0),
+                Vector3::new(-0.3, 0.5, 0.8),
+            ] {
+                for follower in [false, true] {
+                    for options in [PLAIN, CORRECTED] {
+                        let f = dir.normalize() * 10f64.powi(k);
+                        let (m, sys, sol) = loaded_wing(8, 0.0, f, follower, &options);
+                        match sol {
+                            Ok(sol) => {
+                                solved += 1;
+                                let ratio = largest_chord_ratio(&m, &sys, &sol.x);
+                                assert!(ratio <= 1.0 + 1e-9, "{f} {follower} {options:?}: {ratio}");
+                            }
+                            Err(_) => refused += 1,
+                        }
+                    }
+                }
+            }
+        }
+        // Most cases solve (both elements up to moderate loads, the plain one further).
+        assert!(solved > 80, "{solved} solved, {refused} refused");
+    }
+}

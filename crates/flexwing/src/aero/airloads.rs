@@ -319,6 +319,7 @@ mod tests {
             c_ab: rot,
             midpoint: Vector3::zeros(),
             s: [Matrix3::zeros(); 4],
+            chord_correction: Vector3::zeros(),
             minv: [blk(0, 0), blk(0, 3), blk(3, 0), blk(3, 3)],
             mu: 0.75,
             first_moment: Vector3::zeros(),

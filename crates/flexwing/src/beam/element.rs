@@ -82,6 +82,10 @@ pub struct ElementConstants {
     pub midpoint: Vector3<f64>,
     /// Flexibility blocks S11, S12, S21, S22 (eq. 2.1).
     pub s: [Matrix3<f64>; 4],
+    /// The bending correction (ΔL²/12 S55, ΔL²/12 S66 of [`crate::system::SystemOptions`]):
+    /// the rotation of the chord from the midpoint tangent is γ_c = (0, c2 F2, c3 F3); zero
+    /// for the plain element. See [`chord_direction`].
+    pub chord_correction: Vector3<f64>,
     /// Inverse-mass blocks M11, M12, M21, M22 (script M of §2.3), including smeared lumped masses.
     pub minv: [Matrix3<f64>; 4],
     /// Mass per length including smeared lumped masses [kg/m] (M11 = mu I).
@@ -143,6 +147,76 @@ fn put<T: Scalar>(out: &mut [T], i: usize, y: &Vector3<T>) {
     out[i + 2] = y[2];
 }
 
+/// Largest chord rotation |γ_c| [rad] of the bending correction that a solution may have.
+///
+/// The correction is the trapezoid-rule error of the rotation for a moment varying linearly
+/// along the element: a small-rotation-variation device. Measured on a cantilever with rigid EA
+/// under a tip force against a 512-element plain solution (2026-12-15, issue 8): at |γ_c| ≈ 0.005
+/// the corrected 4-element tip is 5x more accurate than the plain one; at 0.013-0.033 the two
+/// are within 15-35 % of each other; at 0.13 the corrected one is 2.3x worse, at 1.3 18x worse,
+/// and at |γ_c| of order 10 the chord turns by many radians. Beyond this limit a solve is an
+/// error ([`crate::SolveError::MeshTooCoarse`]), never a result.
+pub const CHORD_CORRECTION_LIMIT: f64 = 0.05;
+
+/// The chord rotation |γ_c| [rad] of the bending correction at internal force `f` (B).
+pub fn chord_correction_angle(k: &ElementConstants, f: &Vector3<f64>) -> f64 {
+    correction_shear(k, f).norm()
+}
+
+/// The bending-correction shear γ_c = (0, c2 F2, c3 F3) of an element (B).
+#[inline]
+fn correction_shear<T: Scalar>(k: &ElementConstants, f: &Vector3<T>) -> Vector3<T> {
+    let c = &k.chord_correction;
+    Vector3::new(f[0] * T::of(c[0]), f[1] * T::of(c[1]), f[2] * T::of(c[2]))
+}
+
+/// cos√q − 1, sin√q/√q and their derivatives in q: entire functions of q, by their series
+/// near 0 (so complex steps and v = 0 need no square root of zero).
+fn chord_functions<T: Scalar>(q: T) -> [T; 4] {
+    if q.re().abs() < 1e-2 {
+        let c = |k: f64| T::of(k);
+        let c1 = q * (c(-0.5) + q * (c(1.0 / 24.0) + q * (c(-1.0 / 720.0) + q * c(1.0 / 40320.0))));
+        let s1 = c(1.0)
+            + q * (c(-1.0 / 6.0)
+                + q * (c(1.0 / 120.0) + q * (c(-1.0 / 5040.0) + q * c(1.0 / 362_880.0))));
+        let ds1 = c(-1.0 / 6.0)
+            + q * (c(1.0 / 60.0)
+                + q * (c(-1.0 / 1680.0) + q * (c(1.0 / 90720.0) + q * c(-1.0 / 6_652_800.0))));
+        return [c1, s1, s1 * c(-0.5), ds1];
+    }
+    let r = q.sqrt();
+    let (cos, s1) = (r.cos(), r.sin() / r);
+    [
+        cos - T::one(),
+        s1,
+        s1 * T::of(-0.5),
+        (cos - s1) / (q * T::of(2.0)),
+    ]
+}
+
+/// The direction of the element's chord in B, per unit length, in the force compatibility and
+/// moment equilibrium (eqs. 3.3-3.4): e1 + γ + g(γ_c), where γ = S11 F + S12 M is the section
+/// strain and γ_c the bending-correction shear. The correction (the trapezoid-rule error of the
+/// rotation inside the element) turns the chord away from the midpoint tangent; as a rotation,
+///   g(v) = (cos|v| − 1) e1 + (sin|v|/|v|) v,
+/// it keeps the chord's length, so a member with rigid EA and GA never gets longer than itself,
+/// whatever the load. To first order g(v) = v, the shear-flexibility form of the correction,
+/// so linear results are unchanged.
+pub fn chord_direction<T: Scalar>(gamma: &Vector3<T>, vc: &Vector3<T>) -> Vector3<T> {
+    let [c1, s1, _, _] = chord_functions(vc.dot(vc));
+    let mut d = gamma + vc * s1;
+    d[0] += T::one() + c1;
+    d
+}
+
+/// dg/dv of [`chord_direction`]'s rotation g(v): e1 (2 dc1/dq v)ᵀ + s1 I + v (2 ds1/dq v)ᵀ.
+fn chord_rotation_jacobian(vc: &Vector3<f64>) -> Matrix3<f64> {
+    let [_, s1, dc1, ds1] = chord_functions(vc.dot(vc));
+    Vector3::x() * (vc * (2.0 * dc1)).transpose()
+        + Matrix3::identity() * s1
+        + vc * (vc * (2.0 * ds1)).transpose()
+}
+
 /// Element residual, eqs. (3.2)-(3.7) with the loads of §3.4, generic over the scalar type.
 pub fn residual<T: Scalar>(
     k: &ElementConstants,
@@ -163,6 +237,7 @@ pub fn residual<T: Scalar>(
     let [s11, s12, s21, s22] = k.s.each_ref().map(mat3::<T>);
     let [m11, m12, m21, m22] = k.minv.each_ref().map(mat3::<T>);
     let gamma = s11 * f + s12 * m;
+    let chord = chord_direction(&gamma, &correction_shear(k, &f));
     let kappa = s21 * f + s22 * m;
     let vel = m11 * p + m12 * h;
     let omg = m21 * p + m22 * h;
@@ -182,7 +257,7 @@ pub fn residual<T: Scalar>(
         + (t * vec3::<T>(&k.first_moment)).cross(&g))
         * lam;
 
-    let strain_f = (t * (e1 + gamma) - cab * e1) * hl;
+    let strain_f = (t * chord - cab * e1) * hl;
     let strain_m = q_inverse(&c) * cab * kappa * hl;
     put(out, row::COMPAT_F_START, &(u - strain_f));
     put(out, row::COMPAT_M_START, &(theta - strain_m));
@@ -198,13 +273,10 @@ pub fn residual<T: Scalar>(
     let tf = t * f;
     let tm = t * m;
     let inertia_u = (om.cross(&(t * p)) + tdot(&p) + t * pdot) * hl - fa * hl;
-    let inertia_psi = (-(t * (e1 + gamma).cross(&f))
-        + om.cross(&(t * h))
-        + tdot(&h)
-        + t * hdot
-        + t * vel.cross(&p))
-        * hl
-        - ma * hl;
+    let inertia_psi =
+        (-(t * chord.cross(&f)) + om.cross(&(t * h)) + tdot(&h) + t * hdot + t * vel.cross(&p))
+            * hl
+            - ma * hl;
     put(out, row::EQ_START, &(-tf + inertia_u));
     put(out, row::EQ_START + 3, &(-tm + inertia_psi));
     put(out, row::EQ_END, &(tf + inertia_u));
@@ -242,12 +314,15 @@ pub fn jacobians(
     let [s11, s12, s21, s22] = k.s;
     let [m11, m12, m21, m22] = k.minv;
     let gamma = s11 * f + s12 * m;
+    let vc = correction_shear(k, &f);
+    let chord = chord_direction(&gamma, &vc);
+    // d(chord)/dF = S11 + (dg/dv) diag(c); d(chord)/dM = S12.
+    let chord_f = s11 + chord_rotation_jacobian(&vc) * Matrix3::from_diagonal(&k.chord_correction);
     let kappa = s21 * f + s22 * m;
     let vel = m11 * p + m12 * h;
     let w = qm * cdot;
     let om = load.frame_angular_velocity;
     let omt = skew(&om);
-    let e1 = Vector3::x();
     let lam = load.factor;
     // [T_,theta y]: columns (dC/dc_k)^T C^ab y.
     let t_th = |y: &Vector3<f64>| contract_t(&dc, &(cab * y));
@@ -266,8 +341,8 @@ pub fn jacobians(
     let eye = Matrix3::identity();
 
     // Compatibility, eqs. (3.4)-(3.5).
-    let df_th = -t_th(&(e1 + gamma)) * hl;
-    let df_f = -t * s11 * hl;
+    let df_th = -t_th(&chord) * hl;
+    let df_f = -t * chord_f * hl;
     let df_m = -t * s12 * hl;
     let dm_th = -contract(&dqi, &(cab * kappa)) * hl;
     let dm_f = -qinv * cab * s21 * hl;
@@ -308,11 +383,11 @@ pub fn jacobians(
     let dma_th = (t_th(&k.follower_moment) - skew(&load.gravity) * t_th(&k.first_moment)) * lam;
     let du_th_common = (omt * t_th(&p) + tdot_th(&p) + t_th(&pdot) - dfa_th) * hl;
     let du_p = (omt * t + tdot_mat) * hl;
-    let ef = (e1 + gamma).cross(&f);
+    let ef = chord.cross(&f);
     let dpsi_th_common =
         (-t_th(&ef) + omt * t_th(&h) + tdot_th(&h) + t_th(&hdot) + t_th(&vel.cross(&p)) - dma_th)
             * hl;
-    let dpsi_f = -t * (skew(&(e1 + gamma)) - skew(&f) * s11) * hl;
+    let dpsi_f = -t * (skew(&chord) - skew(&f) * chord_f) * hl;
     let dpsi_m_common = t * skew(&f) * s12 * hl;
     let dpsi_p = t * (skew(&vel) - skew(&p) * m11) * hl;
     let dpsi_h = (omt * t + tdot_mat - t * skew(&p) * m12) * hl;
@@ -410,6 +485,8 @@ mod tests {
             c_ab: rot,
             midpoint: rng.vec3(2.0),
             s: [blk(&s, 0, 0), blk(&s, 0, 3), blk(&s, 3, 0), blk(&s, 3, 3)],
+            // Large enough that |γ_c|² leaves the series branch of the chord rotation.
+            chord_correction: Vector3::new(0.0, 0.4, 0.25),
             minv: [
                 blk(&mi, 0, 0),
                 blk(&mi, 0, 3),

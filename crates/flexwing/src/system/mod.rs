@@ -95,8 +95,12 @@ fn blocks3(m: &nalgebra::Matrix6<f64>) -> [Matrix3<f64>; 4] {
 /// Discretisation choices that are not part of the physical model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct SystemOptions {
-    /// Add the mesh-dependent flexibility ΔL²/12 · S_bending to each element's transverse-shear
-    /// flexibility (S33 += ΔL² S55/12, S22 += ΔL² S66/12).
+    /// Add the mesh-dependent bending correction: a chord rotation γ_c = (0, ΔL² S66/12 F2,
+    /// ΔL² S55/12 F3) from the midpoint tangent (to first order the transverse-shear flexibility
+    /// S33 += ΔL² S55/12, S22 += ΔL² S66/12; as a rotation it keeps inextensible members
+    /// inextensible; see [`crate::beam::element::chord_direction`]). Solutions with
+    /// |γ_c| > [`CHORD_CORRECTION_LIMIT`](crate::beam::element::CHORD_CORRECTION_LIMIT) are
+    /// refused.
     ///
     /// With constant unknowns per element, the plain weakest-form element integrates the
     /// rotation along the element by the trapezoid rule; the added term is exactly that
@@ -239,17 +243,19 @@ impl System {
                 reason: "mass matrix is singular".into(),
             })?;
             let m21 = masses[e].fixed_view::<3, 3>(3, 0).into_owned();
-            let mut compliance = el.section.compliance;
-            if options.bending_correction {
+            let compliance = el.section.compliance;
+            let chord_correction = if options.bending_correction {
                 let h2 = el.length * el.length / 12.0;
-                compliance[(2, 2)] += h2 * compliance[(4, 4)];
-                compliance[(1, 1)] += h2 * compliance[(5, 5)];
-            }
+                Vector3::new(0.0, h2 * compliance[(5, 5)], h2 * compliance[(4, 4)])
+            } else {
+                Vector3::zeros()
+            };
             elements.push(ElementConstants {
                 length: el.length,
                 c_ab: el.c_ab,
                 midpoint: el.midpoint,
                 s: blocks3(&compliance),
+                chord_correction,
                 minv: blocks3(&minv),
                 mu: masses[e][(0, 0)],
                 first_moment: Vector3::new(m21[(2, 1)], m21[(0, 2)], m21[(1, 0)]),
@@ -512,6 +518,36 @@ impl System {
     /// Indices of every rotation-parameter unknown (element θ and free-node θ̂).
     pub fn rotation_indices(&self) -> impl Iterator<Item = usize> + '_ {
         self.layout.rotation_indices()
+    }
+
+    /// An error if the bending correction of any element of the (scaled) state `x` turns its
+    /// chord by more than [`CHORD_CORRECTION_LIMIT`](crate::beam::element::CHORD_CORRECTION_LIMIT)
+    /// (the mesh is too coarse for the correction at this load). Solvers call this on every state
+    /// they return; it costs a few operations per element.
+    pub fn check_chord_correction(&self, x: &[f64]) -> Result<(), SolveError> {
+        use crate::beam::element::{chord_correction_angle, CHORD_CORRECTION_LIMIT};
+        let worst = self
+            .elements
+            .iter()
+            .enumerate()
+            .map(|(e, k)| {
+                (
+                    e,
+                    chord_correction_angle(k, &self.element_state(x, e).force),
+                )
+            })
+            .fold((0, 0.0f64), |a, b| if b.1 > a.1 { b } else { a });
+        let (element, angle) = worst;
+        if angle > CHORD_CORRECTION_LIMIT {
+            let length = self.elements[element].length;
+            return Err(SolveError::MeshTooCoarse {
+                element,
+                angle,
+                limit: CHORD_CORRECTION_LIMIT,
+                suggested_length: length * (0.5 * CHORD_CORRECTION_LIMIT / angle).sqrt(),
+            });
+        }
+        Ok(())
     }
 
     /// Move every set of rotation parameters of the (scaled) state `x` with |c| >
