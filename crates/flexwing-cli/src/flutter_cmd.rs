@@ -92,8 +92,12 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
         &r,
         &VgExtras::default(),
     )?;
+    // Failures first: they say how far the rest can be trusted.
     for (u, e) in &r.failures {
         eprintln!("warning: speed {u} m/s failed and was skipped: {e}");
+    }
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
     }
     if args.deck.json {
         println!("{}", serde_json::to_string_pretty(&result_json(&r, &dir))?);
@@ -104,8 +108,21 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
             l.deck.file_name(),
             if args.linear { "linear" } else { "nonlinear" }
         );
+        if !r.failures.is_empty() {
+            println!(
+                "{} of {} speeds FAILED (listed on stderr)",
+                r.failures.len(),
+                r.failures.len() + r.points.len()
+            );
+        }
         print!("{}", crossing_table(&r));
+        if let Some(a) = r.range_advice() {
+            println!("{a}");
+        }
         println!("wrote {}", dir.display());
+    }
+    if let Some(why) = r.unresolved() {
+        bail!("the stability answer is unknown: {why}");
     }
     Ok(())
 }
@@ -155,7 +172,10 @@ pub fn crossing_table(r: &StabilityResult) -> String {
                             r.vacuum_modes[m].describe()
                         )
                     })
-                    .unwrap_or_else(|| "real root".into()),
+                    .unwrap_or_else(|| match c.kind {
+                        InstabilityKind::Divergence => "real root".into(),
+                        InstabilityKind::Flutter => "the root tracked for divergence".into(),
+                    }),
             ]
         })
         .collect();

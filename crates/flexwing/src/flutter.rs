@@ -120,6 +120,93 @@ pub struct StabilityResult {
     pub crossings: Vec<Crossing>,
     /// Speeds [m/s] whose steady or eigenvalue solve failed, with the error.
     pub failures: Vec<(f64, SolveError)>,
+    /// What the sweep could not settle: uncertain tracking, a real root joining a complex pair,
+    /// a zero-frequency crossing (each says where).
+    pub warnings: Vec<String>,
+}
+
+impl StabilityResult {
+    /// The lowest onset of any instability, if the sweep found one.
+    pub fn first_onset(&self) -> Option<&Crossing> {
+        self.crossings
+            .iter()
+            .filter(|c| c.onset)
+            .min_by(|a, b| a.speed.total_cmp(&b.speed))
+    }
+
+    /// Why the answer of the sweep is not known, if it is not: no speed succeeded, or speeds
+    /// failed below the first instability found (or anywhere, when none was found), where an
+    /// instability could hide.
+    pub fn unresolved(&self) -> Option<String> {
+        if self.points.is_empty() {
+            return Some(match self.failures.first() {
+                Some((u, e)) => format!("every speed failed (first, {u} m/s: {e})"),
+                None => "no speed was computed".into(),
+            });
+        }
+        let limit = self.first_onset().map_or(f64::INFINITY, |c| c.speed);
+        let below: Vec<&(f64, SolveError)> =
+            self.failures.iter().filter(|(u, _)| *u < limit).collect();
+        let (u, e) = below.first()?;
+        Some(format!(
+            "{} of {} speeds failed {} (first, {u} m/s: {e}): an instability there would be \
+             missed",
+            below.len(),
+            self.points.len() + self.failures.len(),
+            if limit.is_finite() {
+                format!("below the first instability found ({limit:.2} m/s)")
+            } else {
+                "and no instability was found".to_string()
+            }
+        ))
+    }
+
+    /// When the sweep found no instability: the speed range that would be needed, from the
+    /// tracked root whose real part, extrapolated linearly from the last two speeds, reaches
+    /// zero first. None when an instability was found.
+    pub fn range_advice(&self) -> Option<String> {
+        if self.first_onset().is_some() {
+            return None;
+        }
+        let [.., a, b] = self.points.as_slice() else {
+            return None;
+        };
+        let top = b.speed;
+        let cross = |ra: f64, rb: f64| -> Option<f64> {
+            let slope = (rb - ra) / (b.speed - a.speed);
+            (slope > 0.0 && rb < 0.0).then(|| top - rb / slope)
+        };
+        let mut best: Option<(f64, String)> = None;
+        for (k, (sa, sb)) in a.eigenvalues.iter().zip(&b.eigenvalues).enumerate() {
+            // Neutral roots (|Re s| at round-off, e.g. an undamped edgewise mode) say nothing.
+            if sb.re.abs() < 1e-7 * sb.norm().max(1.0) {
+                continue;
+            }
+            if let Some(u) = cross(sa.re, sb.re) {
+                if best.as_ref().is_none_or(|(v, _)| u < *v) {
+                    best = Some((u, format!("mode {}", k + 1)));
+                }
+            }
+        }
+        if let (Some(ra), Some(rb)) = (a.real_root, b.real_root) {
+            if let Some(u) = cross(ra, rb) {
+                if best.as_ref().is_none_or(|(v, _)| u < *v) {
+                    best = Some((u, "the real root nearest zero".into()));
+                }
+            }
+        }
+        Some(match best {
+            Some((u, what)) => format!(
+                "no flutter or divergence up to {top} m/s; extrapolating {what} (its damping \
+                 falls fastest), Re s reaches 0 near {u:.0} m/s: sweep to about {:.0} m/s",
+                1.2 * u
+            ),
+            None => format!(
+                "no flutter or divergence up to {top} m/s, and no tracked root is losing damping \
+                 at the end of the range: sweep higher to be sure"
+            ),
+        })
+    }
 }
 
 /// A tracked mode: its eigenvalue history (speed, s) and its last eigenvector.
@@ -227,27 +314,135 @@ fn continue_mode(
         .ok_or_else(|| SolveError::Eigen(format!("no eigenvalue near {guess}")))
 }
 
-/// The real eigenvalue nearest zero (divergence indicator) and its eigenvector: inverse
-/// iteration from the previous one if given, else shift-invert Krylov at 0.
-fn real_root_near_zero(
+/// MAC between successive eigenvectors of a root above which its tracking is trusted; below it
+/// the sweep refines the speed step (and, at the smallest step, says so in a warning).
+pub const MAC_CONFIDENT: f64 = 0.8;
+
+/// How many roots near zero a sweep follows for divergence.
+const MAX_STATIC_TRACKS: usize = 3;
+
+/// Speed points between two searches for new real roots near zero. A root that is born and
+/// crosses zero within this many points is still caught: a root's crossing shows up as a sign
+/// change of a tracked root, and between searches every tracked root is followed.
+const BIRTH_SEARCH_EVERY: usize = 8;
+
+/// What a static track did between two speeds.
+enum StaticEvent {
+    None,
+    /// A real root through zero; the refined speed if the refinement could follow it.
+    Divergence(Option<f64>),
+    /// A complex pair across Re s = 0; the refined speed and eigenvalue.
+    Pair(Option<(f64, Complex64)>),
+    /// Real to complex or back, at the smallest step; whether Re s changed sign too.
+    ChangesKind {
+        crosses: bool,
+    },
+}
+
+/// What became of the root tracked for divergence (the real root nearest zero at the start,
+/// followed by continuity wherever it goes, also into and out of complex pairs).
+enum RootStep {
+    /// Found again (MAC with the previous eigenvector ≥ [`MAC_CONFIDENT`]): eigenvalue (Im ≥ 0)
+    /// and eigenvector.
+    Found(Complex64, Vec<Complex64>),
+    /// No root at the new speed correlates with it: the best MAC found.
+    Lost(f64),
+    /// There was no root to track and no real root was found near zero.
+    Absent,
+    /// It landed on the root an earlier track holds (two real roots joined in a pair).
+    Joined,
+}
+
+fn is_real(s: Complex64) -> bool {
+    s.im.abs() <= 1e-8 * (1.0 + s.re.abs())
+}
+
+/// True if at least 1 % of an eigenvector (its squared norm) is element motion: real roots that
+/// are almost all inflow (the aerodynamic lag roots, always stable) are not divergence
+/// candidates, and their MAC on the motion would be noise.
+fn moves_the_structure(system: &System, v: &[Complex64]) -> bool {
+    let total: f64 = v.iter().map(|c| c.norm_sqr()).sum();
+    let motion: f64 = system
+        .layout()
+        .element_motion_indices()
+        .map(|i| v[i].norm_sqr())
+        .sum();
+    motion >= 0.01 * total
+}
+
+/// The representative with Im s ≥ 0 of an eigenpair of a real pencil (the conjugate pair has
+/// the conjugate vector).
+fn upper(p: Eigenpair) -> Eigenpair {
+    if p.value.im < 0.0 {
+        Eigenpair {
+            value: p.value.conj(),
+            vector: p.vector.iter().map(|v| v.conj()).collect(),
+        }
+    } else {
+        p
+    }
+}
+
+/// Follow the root `previous` (eigenvalue, eigenvector) to a new pencil by continuity: inverse
+/// iteration from it, then, unless that lands on a root with MAC ≥ 0.9, the eigenpairs near it
+/// with the best MAC. Without a previous root, take the real root nearest zero.
+fn follow_root(
+    system: &System,
     pencil: &Pencil,
-    previous: Option<&(f64, Vec<Complex64>)>,
-) -> Option<(f64, Vec<Complex64>)> {
-    let is_real = |p: &Eigenpair| p.value.im.abs() <= 1e-8 * (1.0 + p.value.re.abs());
-    if let Some((r, v)) = previous {
-        // Shift slightly off the previous root so the shifted matrix is never singular.
-        let shift = Complex64::new(0.5 * r + 1e-6 * (1.0 + r.abs()), 0.0);
-        if let Ok(p) = inverse_iteration(pencil, shift, v, 1e-10, 40) {
-            if is_real(&p) && p.value.re.abs() <= 2.0 * r.abs() + 1.0 {
-                return Some((p.value.re, p.vector));
-            }
+    previous: Option<&(Complex64, Vec<Complex64>)>,
+) -> RootStep {
+    follow_root_among(system, pencil, previous, &[])
+}
+
+/// [`follow_root`], trying first the eigenpairs `near` (Im ≥ 0) already computed at this speed.
+fn follow_root_among(
+    system: &System,
+    pencil: &Pencil,
+    previous: Option<&(Complex64, Vec<Complex64>)>,
+    near: &[Eigenpair],
+) -> RootStep {
+    let Some((s, v)) = previous else {
+        let near = eigen_near(pencil, Complex64::new(0.0, 0.0), 4).unwrap_or_default();
+        return near
+            .into_iter()
+            .filter(|p| is_real(p.value))
+            .min_by(|a, b| a.value.re.abs().total_cmp(&b.value.re.abs()))
+            .map_or(RootStep::Absent, |p| RootStep::Found(p.value, p.vector));
+    };
+    if let Some((mac, p)) = near
+        .iter()
+        .map(|p| (modes::mac(system, v, &p.vector), p))
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+    {
+        if mac >= 0.9 {
+            return RootStep::Found(p.value, p.vector.clone());
         }
     }
-    let near = eigen_near(pencil, Complex64::new(0.0, 0.0), 4).ok()?;
-    near.into_iter()
-        .filter(is_real)
-        .min_by(|a, b| a.value.re.abs().total_cmp(&b.value.re.abs()))
-        .map(|p| (p.value.re, p.vector))
+    // Shift slightly off the previous root so the shifted matrix is never singular.
+    let shift = s + Complex64::new(1e-6, 1e-6) * (1.0 + s.norm());
+    let mut candidates: Vec<Eigenpair> = Vec::new();
+    if let Ok(p) = inverse_iteration(pencil, shift, v, 1e-10, 40) {
+        let p = upper(p);
+        if modes::mac(system, v, &p.vector) >= 0.9 {
+            return RootStep::Found(p.value, p.vector);
+        }
+        candidates.push(p);
+    }
+    candidates.extend(
+        eigen_near(pencil, shift, 6)
+            .unwrap_or_default()
+            .into_iter()
+            .map(upper),
+    );
+    let best = candidates
+        .into_iter()
+        .map(|p| (modes::mac(system, v, &p.vector), p))
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    match best {
+        Some((mac, p)) if mac >= MAC_CONFIDENT => RootStep::Found(p.value, p.vector),
+        Some((mac, _)) => RootStep::Lost(mac),
+        None => RootStep::Lost(0.0),
+    }
 }
 
 /// Sweep the flight speed and find every flutter and divergence crossing.
@@ -330,15 +525,31 @@ pub fn sweep_with_progress(
         points: Vec::new(),
         crossings: Vec::new(),
         failures: Vec::new(),
+        warnings: Vec::new(),
     };
     // State of each tracked mode: (eigenvalue history for prediction, last eigenvector).
     let mut tracks: Vec<Track> = vac_modes
         .iter()
         .map(|m| (vec![(0.0, m.eigenvalue)], embed(&m.vector)))
         .collect();
-    let mut last_real: Option<(f64, (f64, Vec<Complex64>))> = None;
-    for (done, &u) in params.speeds.iter().enumerate() {
-        progress(done, params.speeds.len());
+    // The roots tracked for divergence (real roots near zero, followed wherever they go): speed
+    // last found, eigenvalue, eigenvector.
+    let mut statics: Vec<(f64, (Complex64, Vec<Complex64>))> = Vec::new();
+    // Speeds still to do, as a stack (smallest last); refinement pushes midpoints.
+    let mut pending: Vec<f64> = params.speeds.iter().rev().copied().collect();
+    let span = params.speeds.iter().fold(0.0f64, |m, &u| m.max(u)) - first;
+    let min_step = (1e-3 * span).max(10.0 * params.speed_tolerance);
+    let max_evaluations = 20 * params.speeds.len() + 100;
+    let mut evaluations = 0;
+    let mut done = 0;
+    // The accepted point count at the last search for real roots near zero (None: search now).
+    let mut searched_at: Option<usize> = None;
+    while let Some(u) = pending.pop() {
+        progress(done, done + pending.len() + 1);
+        evaluations += 1;
+        let guess_before = last_x.clone();
+        let search_births =
+            statics.is_empty() || searched_at.is_none_or(|k| done >= k + BIRTH_SEARCH_EVERY);
         let step = lin.at(u, &mut last_x).and_then(|(pencil, x)| {
             let mut vals = Vec::with_capacity(tracks.len());
             let mut vecs = Vec::with_capacity(tracks.len());
@@ -349,85 +560,281 @@ pub fn sweep_with_progress(
                 vecs.push(p.vector);
             }
             resolve_collisions(lin.system, &pencil, &tracks, &mut vals, &mut vecs)?;
-            Ok((
-                vals,
-                vecs,
-                real_root_near_zero(&pencil, last_real.as_ref().map(|l| &l.1)),
-                lin.max_displacements(&x),
-            ))
-        });
-        match step {
-            Ok((vals, vecs, real_root, disp)) => {
-                if let Some(prev) = result.points.last() {
-                    for (k, (a, b)) in prev.eigenvalues.iter().zip(&vals).enumerate() {
-                        // Neutral roots (e.g. the undamped edgewise mode when cd0 = 0) hover at
-                        // |Re s| ~ round-off: not a crossing.
-                        let neutral = a.re.abs().max(b.re.abs()) < 1e-7 * b.norm().max(1.0);
-                        // Flutter is a complex pair crossing (§7.4); a real root is divergence's business.
-                        let oscillatory = a.im > 1e-6 * a.norm() && b.im > 1e-6 * b.norm();
-                        if (a.re < 0.0) != (b.re < 0.0) && !neutral && oscillatory {
-                            let refined = refine_flutter(
-                                &lin,
-                                last_x.clone(),
-                                (prev.speed, u),
-                                &tracks[k].1,
-                                (*a, *b),
-                                params.speed_tolerance,
-                            );
-                            let ok = refined.is_some();
-                            let (speed, s) = refined.unwrap_or((u, *b));
-                            result.crossings.push(Crossing {
-                                kind: InstabilityKind::Flutter,
-                                mode: Some(k),
-                                onset: b.re > 0.0,
-                                speed,
-                                frequency: s.im,
-                                refined: ok,
-                            });
-                        }
-                    }
-                }
-                if let (Some((u0, (r0, v0))), Some((r1, _))) = (&last_real, &real_root) {
-                    let (u0, r0, r1) = (*u0, *r0, *r1);
-                    if (r0 < 0.0) != (r1 < 0.0) {
-                        let refined = refine_divergence(
-                            &lin,
-                            last_x.clone(),
-                            (u0, u),
-                            (r0, r1),
-                            v0,
-                            params.speed_tolerance,
-                        );
-                        result.crossings.push(Crossing {
-                            kind: InstabilityKind::Divergence,
-                            mode: None,
-                            onset: r1 > 0.0,
-                            speed: refined.unwrap_or(u),
-                            frequency: 0.0,
-                            refined: refined.is_some(),
-                        });
-                    }
-                }
-                let real_value = real_root.as_ref().map(|r| r.0);
-                if let Some(r) = real_root {
-                    last_real = Some((u, r));
-                }
-                for ((hist, vec), (s, v)) in tracks.iter_mut().zip(vals.iter().zip(vecs)) {
-                    hist.push((u, *s));
-                    *vec = v;
-                }
-                result.points.push(SpeedPoint {
-                    speed: u,
-                    eigenvalues: vals,
-                    real_root: real_value,
-                    max_displacement: disp.0,
-                    max_element_displacement: disp.1,
+            // The roots nearest zero (a Krylov search, the costliest step of a speed point):
+            // at the first speed, every BIRTH_SEARCH_EVERY speeds, and whenever a static track
+            // changed kind or was lost at the last speed. The static tracks are looked for among
+            // them first, and the real ones nobody holds yet are tracked from here on.
+            let near: Vec<Eigenpair> = if search_births {
+                eigen_near(&pencil, Complex64::new(0.0, 0.0), 6)
+                    .unwrap_or_default()
+                    .into_iter()
+                    .map(upper)
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            let mut followed: Vec<RootStep> = statics
+                .iter()
+                .map(|(_, root)| follow_root_among(lin.system, &pencil, Some(root), &near))
+                .collect();
+            // Two tracks on one root (two real roots that joined in a pair): keep the first.
+            for i in 1..followed.len() {
+                let RootStep::Found(si, _) = &followed[i] else {
+                    continue;
+                };
+                let si = *si;
+                let taken = followed[..i].iter().any(|f| {
+                    matches!(f, RootStep::Found(s, _) if (s - si).norm() <= 1e-6 * (1.0 + s.norm()))
                 });
+                if taken {
+                    followed[i] = RootStep::Joined;
+                }
             }
-            Err(e) => result.failures.push((u, e)),
+            let born: Vec<Eigenpair> = near
+                .into_iter()
+                .filter(|p| is_real(p.value) && moves_the_structure(lin.system, &p.vector))
+                .filter(|p| {
+                    !followed.iter().any(|f| match f {
+                        RootStep::Found(s, _) => (s - p.value).norm() <= 1e-6 * (1.0 + s.norm()),
+                        _ => false,
+                    })
+                })
+                .collect();
+            Ok((vals, vecs, followed, born, lin.max_displacements(&x)))
+        });
+        let (vals, vecs, followed, born, disp) = match step {
+            Ok(v) => v,
+            Err(e) => {
+                result.failures.push((u, e));
+                done += 1;
+                continue;
+            }
+        };
+        // How well every root of this speed continues the previous speed's.
+        let weakest = tracks
+            .iter()
+            .zip(&vecs)
+            .enumerate()
+            .map(|(k, ((_, old), new))| (k, modes::mac(lin.system, old, new)))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let lost = followed.iter().find_map(|f| match f {
+            RootStep::Lost(m) => Some(*m),
+            _ => None,
+        });
+        let mut uncertain = weakest.is_some_and(|(_, m)| m < MAC_CONFIDENT) || lost.is_some();
+        // Each static track passing zero as a real root (divergence), crossing Re s = 0 as a
+        // complex pair, or changing kind (real <-> complex): the step is refined until the
+        // refinement can follow it by continuity.
+        let mut events: Vec<StaticEvent> = Vec::with_capacity(statics.len());
+        let mut needs_smaller_step = false;
+        for ((u0, (s0, v0)), f) in statics.iter().zip(&followed) {
+            let RootStep::Found(s1, _) = f else {
+                events.push(StaticEvent::None);
+                continue;
+            };
+            let crosses = (s0.re < 0.0) != (s1.re < 0.0);
+            let both_real = is_real(*s0) && is_real(*s1);
+            let both_complex = !is_real(*s0) && !is_real(*s1);
+            let event = if crosses && both_real {
+                let refined = refine_divergence(
+                    &lin,
+                    last_x.clone(),
+                    (*u0, u),
+                    (s0.re, s1.re),
+                    v0,
+                    params.speed_tolerance,
+                );
+                uncertain |= refined.is_none();
+                StaticEvent::Divergence(refined)
+            } else if crosses && both_complex {
+                let refined = refine_flutter(
+                    &lin,
+                    last_x.clone(),
+                    (*u0, u),
+                    v0,
+                    (*s0, *s1),
+                    params.speed_tolerance,
+                );
+                uncertain |= refined.is_none();
+                StaticEvent::Pair(refined)
+            } else if is_real(*s0) != is_real(*s1) {
+                needs_smaller_step = true;
+                StaticEvent::ChangesKind { crosses }
+            } else {
+                StaticEvent::None
+            };
+            events.push(event);
         }
+        if let Some(prev) = result.points.last() {
+            let u0 = prev.speed;
+            if (uncertain || needs_smaller_step)
+                && u - u0 > min_step
+                && evaluations < max_evaluations
+            {
+                // Refine: do the midpoint first, from the previous speed's steady state.
+                last_x = guess_before;
+                pending.push(u);
+                pending.push(0.5 * (u0 + u));
+                continue;
+            }
+            if uncertain {
+                let what = match (weakest, lost) {
+                    (Some((k, m)), _) if m < MAC_CONFIDENT => {
+                        format!("mode {} (MAC {m:.2} between the speeds)", k + 1)
+                    }
+                    (_, Some(m)) => format!("a real root near zero (best MAC {m:.2})"),
+                    _ => "a root through zero".into(),
+                };
+                result.warnings.push(format!(
+                    "tracking of {what} is uncertain between {u0} and {u} m/s{}",
+                    if u - u0 > min_step {
+                        " (the refinement budget is spent)"
+                    } else {
+                        " even at the smallest speed step: a crossing there may be missed or \
+                         assigned to the wrong mode"
+                    }
+                ));
+            }
+            for (k, (a, b)) in prev.eigenvalues.iter().zip(&vals).enumerate() {
+                // Neutral roots (e.g. the undamped edgewise mode when cd0 = 0) hover at
+                // |Re s| ~ round-off: not a crossing.
+                let neutral = a.re.abs().max(b.re.abs()) < 1e-7 * b.norm().max(1.0);
+                // Flutter is a complex pair crossing (§7.4); a real root is divergence's business.
+                let oscillatory = a.im > 1e-6 * a.norm() && b.im > 1e-6 * b.norm();
+                if (a.re < 0.0) != (b.re < 0.0) && !neutral && oscillatory {
+                    let refined = refine_flutter(
+                        &lin,
+                        last_x.clone(),
+                        (u0, u),
+                        &tracks[k].1,
+                        (*a, *b),
+                        params.speed_tolerance,
+                    );
+                    let ok = refined.is_some();
+                    let (speed, s) = refined.unwrap_or((u, *b));
+                    // A crossing at zero frequency is a real root passing through zero: the
+                    // pair became real on the way (divergence), not flutter.
+                    if s.im.abs() <= 1e-3 * a.norm().max(b.norm()) {
+                        result.warnings.push(format!(
+                            "mode {} crosses Re s = 0 near {speed:.2} m/s with zero frequency: a \
+                             real root (divergence), not flutter; see the divergence rows",
+                            k + 1
+                        ));
+                        continue;
+                    }
+                    result.crossings.push(Crossing {
+                        kind: InstabilityKind::Flutter,
+                        mode: Some(k),
+                        onset: b.re > 0.0,
+                        speed,
+                        frequency: s.im,
+                        refined: ok,
+                    });
+                }
+            }
+        }
+        let mut next: Vec<(f64, (Complex64, Vec<Complex64>))> = Vec::new();
+        for (((u0, (s0, _)), f), event) in statics.iter().zip(followed).zip(events) {
+            let RootStep::Found(s1, v1) = f else {
+                continue;
+            };
+            match event {
+                StaticEvent::Divergence(refined) => result.crossings.push(Crossing {
+                    kind: InstabilityKind::Divergence,
+                    mode: None,
+                    onset: s1.re > 0.0,
+                    speed: refined.unwrap_or(u),
+                    frequency: 0.0,
+                    refined: refined.is_some(),
+                }),
+                StaticEvent::Pair(refined) => {
+                    let (speed, s) = refined.unwrap_or((u, s1));
+                    result.crossings.push(Crossing {
+                        kind: InstabilityKind::Flutter,
+                        mode: None,
+                        onset: s1.re > 0.0,
+                        speed,
+                        frequency: s.im,
+                        refined: refined.is_some(),
+                    });
+                }
+                StaticEvent::ChangesKind { crosses } => {
+                    let stable = if s1.re < 0.0 { "stable" } else { "unstable" };
+                    let (a, b) = if is_real(s1) {
+                        (
+                            format!("the pair s = {:.4} ± {:.4}i 1/s", s0.re, s0.im),
+                            format!("splits into real roots ({stable}, s = {:.4} 1/s)", s1.re),
+                        )
+                    } else {
+                        (
+                            format!("the real root s = {:.4} 1/s", s0.re),
+                            format!(
+                                "joins a complex pair ({stable}, s = {:.4} ± {:.4}i 1/s)",
+                                s1.re, s1.im
+                            ),
+                        )
+                    };
+                    let note = if crosses {
+                        result.crossings.push(Crossing {
+                            kind: if is_real(s1) {
+                                InstabilityKind::Divergence
+                            } else {
+                                InstabilityKind::Flutter
+                            },
+                            mode: None,
+                            onset: s1.re > 0.0,
+                            speed: u,
+                            frequency: s1.im,
+                            refined: false,
+                        });
+                        ": it crosses Re s = 0 on the way"
+                    } else if s1.re > 0.0 {
+                        ": the instability goes on (no offset)"
+                    } else {
+                        ""
+                    };
+                    result
+                        .warnings
+                        .push(format!("between {u0} and {u} m/s {a} {b}{note}"));
+                }
+                StaticEvent::None => {}
+            }
+            next.push((u, (s1, v1)));
+        }
+        for p in born {
+            next.push((u, (p.value, p.vector)));
+        }
+        if search_births {
+            searched_at = Some(done);
+        }
+        if next.len() < statics.len() || needs_smaller_step || lost.is_some() {
+            // A track was lost, joined another or changed kind: look around zero again.
+            searched_at = None;
+        }
+        // Keep the few roots nearest zero: a root that crosses must come near it first.
+        next.sort_by(|a, b| a.1 .0.norm().total_cmp(&b.1 .0.norm()));
+        next.truncate(MAX_STATIC_TRACKS);
+        statics = next;
+        let real_value = statics
+            .iter()
+            .map(|(_, (s, _))| *s)
+            .filter(|s| is_real(*s))
+            .min_by(|a, b| a.re.abs().total_cmp(&b.re.abs()))
+            .map(|s| s.re);
+        for ((hist, vec), (s, v)) in tracks.iter_mut().zip(vals.iter().zip(vecs)) {
+            hist.push((u, *s));
+            *vec = v;
+        }
+        result.points.push(SpeedPoint {
+            speed: u,
+            eigenvalues: vals,
+            real_root: real_value,
+            max_displacement: disp.0,
+            max_element_displacement: disp.1,
+        });
+        done += 1;
     }
-    progress(params.speeds.len(), params.speeds.len());
+    progress(done, done);
     result.crossings.sort_by(|a, b| a.speed.total_cmp(&b.speed));
     Ok(result)
 }
@@ -558,12 +965,15 @@ fn refine_divergence(
     eigenvector: &[Complex64],
     tol: f64,
 ) -> Option<f64> {
-    let mut prev = (roots.0, eigenvector.to_vec());
+    let mut prev = (Complex64::new(roots.0, 0.0), eigenvector.to_vec());
     let mut guess = start;
     let (u0, _, _) = refine_bracket(bracket, roots, tol, |u, _| {
         let (pencil, _) = lin.at(u, &mut guess).ok()?;
-        prev = real_root_near_zero(&pencil, Some(&prev))?;
-        Some(prev.0)
+        match follow_root(lin.system, &pencil, Some(&prev)) {
+            RootStep::Found(s, v) if is_real(s) => prev = (s, v),
+            _ => return None,
+        }
+        Some(prev.0.re)
     })?;
     Some(u0)
 }

@@ -277,6 +277,12 @@ pub struct StabilityReport {
     pub points: Vec<SpeedPointReport>,
     /// Every speed that failed.
     pub failures: Vec<FailureReport>,
+    /// What the sweep could not settle (uncertain tracking, roots changing kind).
+    pub warnings: Vec<String>,
+    /// Why the answer is unknown (failed speeds where an instability could hide), if it is.
+    pub unresolved: Option<String>,
+    /// When no instability was found: the range a sweep would need.
+    pub advice: Option<String>,
 }
 
 impl From<&StabilityResult> for StabilityReport {
@@ -293,6 +299,9 @@ impl From<&StabilityResult> for StabilityReport {
                     error: e.to_string(),
                 })
                 .collect(),
+            warnings: r.warnings.clone(),
+            unresolved: r.unresolved(),
+            advice: r.range_advice(),
         }
     }
 }

@@ -369,6 +369,7 @@ mod tests {
                 crossing(InstabilityKind::Flutter, true, 15.0),
             ],
             failures: Vec::new(),
+            warnings: Vec::new(),
         };
         let o = first_flutter_onset(&r).unwrap();
         assert_eq!((o.speed, o.frequency), (15.0, 1.5));

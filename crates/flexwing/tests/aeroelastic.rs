@@ -372,3 +372,141 @@ fn sweep_input_errors_and_coarse_grids() {
         .expect("divergence");
     assert!((div.speed - 37.29).abs() / 37.29 < 0.005, "{}", div.speed);
 }
+
+/// Issue 8: the sweep tracks real roots by continuity and refines its step where tracking is
+/// uncertain, so a coarse grid finds what a fine one finds, a divergent root that joins a
+/// complex pair is not a divergence "offset", and a failed sweep says that its answer is unknown.
+mod honest_sweeps {
+    use super::*;
+    use flexwing::flutter::StabilityResult;
+
+    fn linear_sweep(model: &Model, speeds: Vec<f64>) -> StabilityResult {
+        let params = StabilityParams {
+            speeds,
+            modes: 6,
+            linear: true,
+            ..Default::default()
+        };
+        sweep(model, &SystemOptions::default(), &params).unwrap()
+    }
+
+    fn onsets(r: &StabilityResult, kind: InstabilityKind) -> Vec<f64> {
+        r.crossings
+            .iter()
+            .filter(|c| c.kind == kind && c.onset)
+            .map(|c| c.speed)
+            .collect()
+    }
+
+    #[test]
+    fn a_coarse_grid_finds_the_boundaries_of_a_fine_one() {
+        // Paper Table 3: flutter 32.21 m/s at 22.61 rad/s, divergence 37.29 m/s. The issue's
+        // grid 20:1020:100 used to report the divergence as "flutter at -0.00 rad/s" and miss the
+        // flutter; 1 m/s steps find flutter 32.19 and divergence 37.27.
+        let model = wing(&[]);
+        let fine = linear_sweep(&model, speeds(1.0, 45.0, 1.0));
+        let coarse = linear_sweep(&model, speeds(20.0, 1020.0, 100.0));
+        for r in [&fine, &coarse] {
+            let flutter = onsets(r, InstabilityKind::Flutter);
+            let divergence = onsets(r, InstabilityKind::Divergence);
+            assert!((flutter[0] - 32.21).abs() < 0.1, "{flutter:?}");
+            assert!((divergence[0] - 37.29).abs() < 0.1, "{divergence:?}");
+            // Every flutter crossing oscillates.
+            for c in r.crossings.iter() {
+                if c.kind == InstabilityKind::Flutter {
+                    assert!(c.frequency > 1.0, "{c:?}");
+                }
+            }
+        }
+        // The coarse sweep's refined boundaries agree with the fine sweep's to the tolerance.
+        assert!(
+            (onsets(&fine, InstabilityKind::Flutter)[0]
+                - onsets(&coarse, InstabilityKind::Flutter)[0])
+                .abs()
+                < 0.02
+        );
+        assert!(
+            (onsets(&fine, InstabilityKind::Divergence)[0]
+                - onsets(&coarse, InstabilityKind::Divergence)[0])
+                .abs()
+                < 0.02
+        );
+    }
+
+    #[test]
+    fn a_divergent_root_joining_a_complex_pair_is_not_a_divergence_offset() {
+        // The shipped wing diverges at 37.3 m/s; near 89 m/s the divergent root meets another
+        // real root and the two leave the axis as an unstable complex pair. The sweep used to
+        // report a divergence "offset" at 86-88 m/s.
+        let r = linear_sweep(&wing(&[]), speeds(30.0, 100.0, 1.0));
+        assert!(
+            !r.crossings
+                .iter()
+                .any(|c| c.kind == InstabilityKind::Divergence && !c.onset),
+            "{:?}",
+            r.crossings
+        );
+        assert!(
+            r.warnings
+                .iter()
+                .any(|w| w.contains("joins a complex pair (unstable")),
+            "{:?}",
+            r.warnings
+        );
+    }
+
+    #[test]
+    fn a_swept_back_wing_is_not_reported_divergent_at_85_m_s() {
+        // The shipped wing swept back 5 degrees (tip moved aft, b2 turned with it). Sweep-back
+        // couples bending into nose-down twist and raises the divergence speed far above the
+        // unswept 37 m/s (the issue quotes 515 m/s from swept strip theory); the old tracking
+        // reported divergence at 85 m/s. A low-frequency pair does cross near 113.7 m/s: checked
+        // here against the modes of the pencil at 113 and 115 m/s (an independent path).
+        let (c5, s5) = (5f64.to_radians().cos(), 5f64.to_radians().sin());
+        let tip = format!("points.tip=[{}, {}, 0.0]", 16.0 * c5, -16.0 * s5);
+        let b2 = format!("members.wing.b2=[{s5}, {c5}, 0.0]");
+        let model = wing(&[&tip, &b2]);
+        let r = linear_sweep(&model, speeds(5.0, 200.0, 5.0));
+        assert!(
+            onsets(&r, InstabilityKind::Divergence).is_empty(),
+            "{:?}",
+            r.crossings
+        );
+        let low = r
+            .crossings
+            .iter()
+            .find(|c| c.onset && c.frequency > 0.5 && c.frequency < 5.0)
+            .expect("the low-frequency pair crossing");
+        assert!((low.speed - 113.7).abs() < 0.5, "{low:?}");
+        let sys = System::new(&model).unwrap();
+        let least_damped_low_pair = |speed: f64| {
+            let inputs = sys.operating_point().at_speed(speed);
+            let ms = flexwing::modes::modes_at(&sys, &inputs, &sys.initial_state_at(&inputs), 4)
+                .unwrap();
+            ms.iter()
+                .find(|m| m.frequency > 0.5 && m.frequency < 5.0)
+                .expect("a low-frequency pair")
+                .eigenvalue
+        };
+        assert!(least_damped_low_pair(113.0).re < 0.0);
+        assert!(least_damped_low_pair(115.0).re > 0.0);
+    }
+
+    #[test]
+    fn a_sweep_whose_speeds_fail_says_its_answer_is_unknown() {
+        // The issue's grid 20:100020:10000: the eigen solves fail beyond 10 km/s. Nothing was
+        // found, and it is not known that nothing is there.
+        let r = linear_sweep(&wing(&[]), speeds(20.0, 100_020.0, 10_000.0));
+        assert!(!r.failures.is_empty());
+        let why = r.unresolved().expect("an unknown answer");
+        assert!(why.contains("failed"), "{why}");
+        // A clean sweep below the flutter speed is resolved, and says what range it would need.
+        let short = linear_sweep(&wing(&[]), speeds(1.0, 30.0, 1.0));
+        assert!(short.unresolved().is_none() && short.crossings.is_empty());
+        let advice = short.range_advice().expect("range advice");
+        assert!(
+            advice.contains("no flutter or divergence up to 30 m/s"),
+            "{advice}"
+        );
+    }
+}
