@@ -5,6 +5,15 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use flexwing::static_solve::{self, SteadyParams};
 use flexwing::system::System;
 
+/// The Newton solve alone, as measured before the stability check existed (BENCHMARKS.md); the
+/// check is an eigen solve, timed by the stability benches.
+fn newton_only() -> SteadyParams {
+    SteadyParams {
+        check_stability: false,
+        ..Default::default()
+    }
+}
+
 fn hale_wing(n: usize) -> System {
     let m = flexwing::presets::patil_wing_tip_load(n, 20.0);
     System::new(&m).unwrap()
@@ -17,7 +26,7 @@ fn bench(c: &mut Criterion) {
     for &n in &sizes {
         let sys = hale_wing(n);
         let st = static_solve::structure(&sys).unwrap();
-        let p = SteadyParams::default();
+        let p = newton_only();
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| static_solve::solve_with(&sys, &st, sys.operating_point(), &p, None).unwrap())
         });
@@ -27,7 +36,7 @@ fn bench(c: &mut Criterion) {
     for &n in &sizes {
         let sys = hale_wing(n);
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
-            b.iter(|| static_solve::solve(&sys, &SteadyParams::default(), None).unwrap())
+            b.iter(|| static_solve::solve(&sys, &newton_only(), None).unwrap())
         });
     }
     g.finish();
@@ -35,7 +44,7 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     for &n in &sizes {
         let sys = hale_wing(n);
-        let sol = static_solve::solve(&sys, &SteadyParams::default(), None).unwrap();
+        let sol = static_solve::solve(&sys, &newton_only(), None).unwrap();
         g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
             b.iter(|| flexwing::modes::modes(&sys, &sol.x, 6).unwrap())
         });
@@ -123,7 +132,7 @@ fn bench_time_step(c: &mut Criterion) {
     for n in [8usize, 1000] {
         let m = wing_deck(&[format!("wing.elements={n}"), "flight.speed=25".into()]);
         let sys = System::new(&m).unwrap();
-        let mut x0 = static_solve::solve(&sys, &SteadyParams::default(), None)
+        let mut x0 = static_solve::solve(&sys, &newton_only(), None)
             .unwrap()
             .x;
         for e in 0..n {

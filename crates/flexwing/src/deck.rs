@@ -216,6 +216,7 @@ impl Deck {
             },
             load_steps: s.load_steps,
             max_halvings: s.max_step_halvings,
+            check_stability: true,
         }
     }
 

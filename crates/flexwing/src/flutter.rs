@@ -237,7 +237,11 @@ impl Linearizer<'_> {
         }
         // Load stepping only from rest; from the previous speed's state the full load is one
         // step (halving stays available if it fails).
-        let mut sp = self.params.steady;
+        // The sweep's own eigen analysis is the stability check.
+        let mut sp = SteadyParams {
+            check_stability: false,
+            ..self.params.steady
+        };
         if guess.is_some() {
             sp.max_halvings += sp.load_steps.max(1).ilog2() as usize + 1;
             sp.load_steps = 1;
@@ -249,7 +253,13 @@ impl Linearizer<'_> {
             Ok(sol) => Ok(sol.x),
             // Continuation failed (e.g. a fold between the speeds): start again from rest
             // with the full load stepping; report the first error if that fails too.
-            Err(e) if guess.is_some() => solve(&self.params.steady, None)
+            Err(e) if guess.is_some() => solve(
+                &SteadyParams {
+                    check_stability: false,
+                    ..self.params.steady
+                },
+                None,
+            )
                 .map(|sol| sol.x)
                 .map_err(|_| e),
             Err(e) => Err(e),

@@ -110,6 +110,40 @@ pub fn modes_at(
     }
 }
 
+/// The real roots s > 0 of the pencil about the steady state `x` at `inputs` (largest first):
+/// a statically unstable equilibrium (a buckled column held straight, a wing past
+/// divergence) has one, and [`modes_at`], which lists oscillatory modes, does not show it.
+/// Found among the roots nearest zero; roots that are almost all inflow (aerodynamic lag) are
+/// left out.
+pub fn unstable_real_roots_at(
+    system: &System,
+    inputs: &Inputs,
+    x: &[f64],
+) -> Result<Vec<Mode>, SolveError> {
+    let pencil = Pencil::at_steady_state(system, x, inputs)?;
+    let wanted = 8.min(system.len().saturating_sub(2)).max(1);
+    let pairs = eigen_near(&pencil, Complex64::new(0.0, 0.0), wanted)?;
+    let mut out: Vec<Mode> = pairs
+        .into_iter()
+        .filter(|p| {
+            let s = p.value;
+            s.im.abs() <= 1e-8 * (1.0 + s.re.abs()) && s.re > 1e-8 * (1.0 + s.norm())
+        })
+        .filter(|p| {
+            let total: f64 = p.vector.iter().map(|c| c.norm_sqr()).sum();
+            let motion: f64 = system
+                .layout()
+                .element_motion_indices()
+                .map(|i| p.vector[i].norm_sqr())
+                .sum();
+            motion >= 0.01 * total
+        })
+        .map(|p| describe(system, p))
+        .collect();
+    out.sort_by(|a, b| b.eigenvalue.re.total_cmp(&a.eigenvalue.re));
+    Ok(out)
+}
+
 /// The entry of largest modulus (zero if there is none).
 pub(crate) fn largest_entry(entries: impl Iterator<Item = Complex64>) -> Complex64 {
     entries.fold(Complex64::new(0.0, 0.0), |m, v| {

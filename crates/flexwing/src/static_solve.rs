@@ -14,6 +14,11 @@ pub struct SteadyParams {
     pub load_steps: usize,
     /// How many times a failed increment may be halved. Default: 12.
     pub max_halvings: usize,
+    /// Check the stability of the converged state (a real root s > 0 of the linearised
+    /// dynamics: buckling, divergence) and, if it is unstable, find the load factor where it
+    /// became so ([`SteadySolution::instability`]). Costs one eigen solve (more when unstable).
+    /// Default: true. Sweeps that analyse stability themselves switch it off.
+    pub check_stability: bool,
 }
 
 impl Default for SteadyParams {
@@ -22,6 +27,7 @@ impl Default for SteadyParams {
             newton: NewtonParams::default(),
             load_steps: 1,
             max_halvings: 12,
+            check_stability: true,
         }
     }
 }
@@ -39,6 +45,77 @@ pub struct SteadySolution {
     pub residual_norm: f64,
     /// Residual history of the last increment.
     pub last_history: Vec<f64>,
+    /// Set if the state is statically unstable (checked when
+    /// [`SteadyParams::check_stability`]): the equilibrium exists but is not a state the
+    /// structure can stay in.
+    pub instability: Option<StaticInstability>,
+}
+
+/// A converged steady state that is statically unstable.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StaticInstability {
+    /// The largest real root s > 0 of the linearised dynamics at the full load [1/s].
+    pub root: f64,
+    /// The load factor where the state became unstable (a real root passed zero), bracketed
+    /// to 1e-3 by bisection along the load path; 0 if it is unstable from the start.
+    pub critical_load_factor: f64,
+    /// The unstable mode's kind and shape (a buckling mode).
+    pub mode: crate::modes::Mode,
+}
+
+impl std::fmt::Display for StaticInstability {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the equilibrium is statically UNSTABLE: a real root s = {:.4e} 1/s ({} mode); it \
+             became unstable near load factor {:.3} of the applied loads (buckling or \
+             divergence). The state beyond is an unstable equilibrium, not a state the structure \
+             stays in",
+            self.root,
+            self.mode.kind.name(),
+            self.critical_load_factor
+        )
+    }
+}
+
+/// The largest real root s > 0 at `inputs` about `x`, if any (None also when the check fails).
+fn unstable_root(system: &System, inputs: &Inputs, x: &[f64]) -> Option<crate::modes::Mode> {
+    crate::modes::unstable_real_roots_at(system, inputs, x)
+        .ok()?
+        .into_iter()
+        .next()
+}
+
+/// Bisect the load factor in [lo, hi] (stable at lo, unstable at hi) to 1e-3, continuing the
+/// steady state from the stable side.
+fn critical_load(
+    system: &System,
+    st: &SparseStructure,
+    inputs: &Inputs,
+    params: &SteadyParams,
+    (mut lo, mut hi): (f64, f64),
+    mut x_lo: Vec<f64>,
+) -> f64 {
+    let single = SteadyParams {
+        load_steps: 1,
+        check_stability: false,
+        ..*params
+    };
+    let full = inputs.load_factor;
+    while hi - lo > 1e-3 {
+        let mid = 0.5 * (lo + hi);
+        let at = inputs.at_load(full * mid);
+        match solve_with(system, st, &at, &single, Some(&x_lo)) {
+            Ok(sol) if unstable_root(system, &at, &sol.x).is_none() => {
+                lo = mid;
+                x_lo = sol.x;
+            }
+            Ok(_) => hi = mid,
+            // No converged state between: the bracket is as good as it gets.
+            Err(_) => break,
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// The steady problem R(x, 0, inputs) = 0 of a system.
@@ -205,11 +282,30 @@ pub fn solve_with(
     let mut r = vec![0.0; system.len()];
     SteadyProblem::new(system, at(1.0)).residual(&x, &mut r);
     let residual_norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let instability = if params.check_stability {
+        unstable_root(system, &at(1.0), &x).map(|mode| {
+            // Stable at no load (the undeformed state) unless the start itself is unstable.
+            let x0 = system.initial_state_at(&at(0.0));
+            let critical_load_factor = if unstable_root(system, &at(0.0), &x0).is_some() {
+                0.0
+            } else {
+                critical_load(system, st, inputs, params, (0.0, 1.0), x0)
+            };
+            StaticInstability {
+                root: mode.eigenvalue.re,
+                critical_load_factor,
+                mode,
+            }
+        })
+    } else {
+        None
+    };
     Ok(SteadySolution {
         x,
         load_path: path,
         iterations,
         residual_norm,
         last_history: history,
+        instability,
     })
 }

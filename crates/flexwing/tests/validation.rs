@@ -439,6 +439,7 @@ mod failures {
             },
             load_steps: 1,
             max_halvings: 2,
+            check_stability: true,
         };
         match static_solve::solve(&sys, &params, None) {
             Err(SolveError::NotConverged {
@@ -566,5 +567,70 @@ mod inextensible {
         }
         // Most cases solve (both elements up to moderate loads, the plain one further).
         assert!(solved > 80, "{solved} solved, {refused} refused");
+    }
+}
+
+/// Issue 8: past the Euler load the straight column is still an equilibrium, and Newton finds
+/// it; the solution must say that it is unstable and where it became so.
+mod buckling {
+    use super::*;
+
+    /// A 32-element cantilever column (L = 1, EI2 = 1, EI3 = 10, rigid EA and GA) under a dead
+    /// compressive tip load `p` [N] along −a1.
+    fn column(p: f64) -> (System, flexwing::static_solve::SteadySolution) {
+        let n = 32;
+        let mut m = validation_beam(n);
+        m.point_loads.push(PointLoad {
+            node: n,
+            force: Vector3::new(-p, 0.0, 0.0),
+            moment: Vector3::zeros(),
+            follower: false,
+        });
+        let sys = System::new(&m).unwrap();
+        let sol = static_solve::solve(&sys, &SteadyParams::default(), None).unwrap();
+        (sys, sol)
+    }
+
+    fn validation_beam(n: usize) -> Model {
+        let sec = Section::from_properties(
+            &Stiffness {
+                ea: None,
+                ga2: None,
+                ga3: None,
+                gj: 1.0,
+                ei2: 1.0,
+                ei3: 10.0,
+                psi: 0.0,
+            },
+            &Inertia {
+                mu: 1.0,
+                cg: [0.0, 0.0],
+                i11: 1e-2,
+                i22: 5e-3,
+                i33: 5e-3,
+                i23: 0.0,
+            },
+        )
+        .unwrap();
+        Model::cantilever(Vector3::zeros(), Vector3::x(), Vector3::y(), n, sec)
+    }
+
+    #[test]
+    fn a_column_past_the_euler_load_is_reported_unstable_at_the_euler_load() {
+        // Euler: P_cr = pi^2 EI / (4 L^2) for a cantilever (Timoshenko & Gere, Theory of Elastic
+        // Stability, §2.1), the weak axis EI2 = 1: 2.4674.
+        let p_cr = std::f64::consts::PI.powi(2) / 4.0;
+        let (_, below) = column(0.8 * p_cr);
+        assert!(below.instability.is_none(), "{:?}", below.instability);
+        let (sys, above) = column(1.5 * p_cr);
+        // The straight state is the converged equilibrium...
+        let tip = sys.deformed_nodes(&above.x)[32];
+        assert!(tip[1].abs() < 1e-9 && tip[2].abs() < 1e-9, "{tip}");
+        // ...and it is reported unstable, with the load where it became so.
+        let inst = above.instability.expect("reported unstable");
+        let p_found = inst.critical_load_factor * 1.5 * p_cr;
+        assert!((p_found - p_cr).abs() / p_cr < 2e-3, "{p_found} vs {p_cr}");
+        assert!(inst.root > 0.0);
+        assert_eq!(inst.mode.kind, flexwing::modes::ModeKind::Flatwise);
     }
 }
