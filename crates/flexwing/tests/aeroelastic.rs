@@ -510,3 +510,27 @@ mod honest_sweeps {
         );
     }
 }
+
+#[test]
+fn more_inflow_states_than_peters_supports_are_refused_with_the_field() {
+    // Peters' C(k) is most accurate at 10 states and diverges past them
+    // (aero::peters::MAX_INFLOW_STATES): 11 is an input error naming the field.
+    let e = deck::parse_str(
+        deck::PATIL_WING,
+        deck::PATIL_WING_NAME,
+        &["wing.aero.inflow_states=11".to_string()],
+    )
+    .and_then(|d| d.to_model().map(|_| ()))
+    .expect_err("11 inflow states accepted")
+    .to_string();
+    assert!(
+        e.contains("inflow_states") && e.contains("between 1 and 10"),
+        "{e}"
+    );
+    let ok = deck::parse_str(
+        deck::PATIL_WING,
+        deck::PATIL_WING_NAME,
+        &["wing.aero.inflow_states=10".to_string()],
+    );
+    assert!(ok.is_ok_and(|d| d.to_model().is_ok()));
+}

@@ -7,9 +7,17 @@
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 
-/// The most inflow states an element may have (the deck's limit; the airloads keep them on the
-/// stack).
-pub const MAX_INFLOW_STATES: usize = 20;
+/// The most inflow states an element may have (the deck's limit).
+///
+/// Peters' approximation of Theodorsen's C(k) does not converge monotonically, and beyond 10
+/// states it diverges in floating point (the coefficients are differences of large factorial
+/// terms): the largest error over 0.01 ≤ k ≤ 5, measured by the test
+/// `peters_error_is_least_at_ten_states` (2026-12-15), is 0.0158 / 0.0203 / 0.0097 / 0.0125 /
+/// 0.0085 for N = 6 / 7 / 8 / 9 / 10, then 0.0146 / 0.032 / 0.17 / 142 for N = 11 / 12 / 14 / 16.
+/// Even N are better than the odd N around them. The flutter speed follows: N = 6 / 8 / 10 give
+/// 32.12 / 32.54 / 32.24 m/s on the 32-element Patil wing, against 32.51 m/s with Theodorsen's
+/// function (issue 8).
+pub const MAX_INFLOW_STATES: usize = 10;
 
 /// The inflow matrices for `n` states.
 #[derive(Debug, Clone, PartialEq)]
@@ -153,6 +161,28 @@ mod theodorsen_tests {
         // Limits: C(0) = 1, C(inf) = 1/2.
         assert!((theodorsen(1e-6) - Complex64::new(1.0, 0.0)).norm() < 1e-3);
         assert!((theodorsen(200.0) - Complex64::new(0.5, 0.0)).norm() < 2e-3);
+    }
+
+    #[test]
+    fn peters_error_is_least_at_ten_states() {
+        // Why MAX_INFLOW_STATES is 10: the largest |C_N(k) - C(k)| over 0.01 <= k <= 5 (C from
+        // the Bessel functions above) is least at N = 10, and grows without bound past it.
+        let ks: Vec<f64> = (0..=1700)
+            .map(|i| 0.01 * 1.003f64.powi(i))
+            .take_while(|k| *k <= 5.0)
+            .collect();
+        let worst = |n: usize| {
+            let m = InflowMatrices::new(n);
+            ks.iter()
+                .map(|&k| (m.lift_deficiency(k) - theodorsen(k)).norm())
+                .fold(0.0, f64::max)
+        };
+        let errors: Vec<f64> = (1..=16).map(worst).collect();
+        let best = (1..=16).min_by(|&a, &b| errors[a - 1].total_cmp(&errors[b - 1]));
+        assert_eq!(best, Some(MAX_INFLOW_STATES));
+        assert!(errors[MAX_INFLOW_STATES - 1] < 0.01, "{errors:?}");
+        // Past the bound the approximation falls apart (0.17 at 14, over 100 at 16).
+        assert!(errors[13] > 0.1 && errors[15] > 10.0, "{errors:?}");
     }
 
     #[test]
