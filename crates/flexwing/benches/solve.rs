@@ -132,9 +132,7 @@ fn bench_time_step(c: &mut Criterion) {
     for n in [8usize, 1000] {
         let m = wing_deck(&[format!("wing.elements={n}"), "flight.speed=25".into()]);
         let sys = System::new(&m).unwrap();
-        let mut x0 = static_solve::solve(&sys, &newton_only(), None)
-            .unwrap()
-            .x;
+        let mut x0 = static_solve::solve(&sys, &newton_only(), None).unwrap().x;
         for e in 0..n {
             x0[sys.layout().element(e).u() + 2] += 0.01 * (e as f64 + 0.5) / n as f64;
         }

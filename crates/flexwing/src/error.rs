@@ -50,6 +50,25 @@ pub enum SolveError {
         /// An element length [m] that would bring it to half the limit (γ_c ∝ ΔL²).
         suggested_length: f64,
     },
+    /// A free motion grew faster than the linearised roots allow: numerical, not physical.
+    #[error(
+        "the motion grew to {amplitude:.3e} m at t = {time:.4} s, more than {bound:.3e} m, which \
+         is {factor} times what the largest growth rate of the linearised roots ({rate:.4} 1/s) \
+         allows: spurious (numerical) growth. Use a damping scheme (bdf2, theta > 0.5) or a \
+         smaller time step"
+    )]
+    SpuriousGrowth {
+        /// When the bound was passed [s since the start of the march].
+        time: f64,
+        /// Largest element-centre displacement from the reference state [m].
+        amplitude: f64,
+        /// The bound it passed [m].
+        bound: f64,
+        /// The largest real part of the linearised roots used for the bound [1/s].
+        rate: f64,
+        /// The allowance factor ([`crate::transient::SPURIOUS_GROWTH_FACTOR`]).
+        factor: f64,
+    },
     /// The eigen-solver failed.
     #[error("eigenvalue solve failed: {0}")]
     Eigen(String),

@@ -32,14 +32,50 @@ pub struct TransientParams {
 }
 
 impl Default for TransientParams {
+    /// BDF2 by default: the midpoint rule can grow spuriously on deformed models with rigid EA
+    /// (issue 8: 25 m/s on the shipped wing, a decaying mode grown 4.6x after 4595 steps, then
+    /// a failed step), BDF2 is second order too and damps only what the step does not resolve.
     fn default() -> Self {
         Self {
             dt: 0.005,
             steps: 400,
             newton: NewtonParams::default(),
-            scheme: Scheme::Theta(0.5),
+            scheme: Scheme::Bdf2,
         }
     }
+}
+
+/// How many times more than the linearised roots allow a free motion may grow before a
+/// checked march ([`Transient::run_checked`]) stops it as spurious. Measured (issue 8, the
+/// shipped wing at 25 m/s released along its first mode): BDF2 never exceeds the initial
+/// amplitude (ratio 1.000 over 6000 steps); the midpoint rule grows it to 5.6x before its Newton
+/// fails at step 4585. A stable linearised system leaves room for some non-normal transient
+/// growth, hence 3 rather than 1.
+pub const SPURIOUS_GROWTH_FACTOR: f64 = 3.0;
+
+/// The largest real part [1/s] of the linearised roots about the steady state `x` at `inputs`:
+/// the `count` lowest oscillatory modes and any real root s > 0 (the growth rate a free motion
+/// about `x` may have, to first order).
+pub fn largest_growth_rate(
+    system: &System,
+    inputs: &Inputs,
+    x: &[f64],
+    count: usize,
+) -> Result<f64, SolveError> {
+    let modes = crate::modes::modes_at(system, inputs, x, count)?;
+    let unstable = crate::modes::unstable_real_roots_at(system, inputs, x)?;
+    Ok(modes
+        .iter()
+        .chain(&unstable)
+        .map(|m| m.eigenvalue.re)
+        .fold(f64::NEG_INFINITY, f64::max))
+}
+
+/// The largest element-centre displacement of `x` from `reference` [m].
+fn amplitude_about(system: &System, x: &[f64], reference: &[f64]) -> f64 {
+    (0..system.n_elements())
+        .map(|e| (system.element_state(x, e).u - system.element_state(reference, e).u).norm())
+        .fold(0.0, f64::max)
 }
 
 /// How a step turns the unknowns into the state and rates at which the residual is enforced.
@@ -333,6 +369,54 @@ impl Transient {
         Ok(report)
     }
 
+    /// [`Transient::run`] for a free motion about the steady state `reference`, stopped with
+    /// [`SolveError::SpuriousGrowth`] (reported as the failed step; the states before stand)
+    /// when its amplitude (the largest element-centre displacement from `reference`) exceeds
+    /// [`SPURIOUS_GROWTH_FACTOR`] × its initial amplitude × exp(max(rate, 0) t), where `rate` is
+    /// [`largest_growth_rate`] at `reference`. For a forced motion (a load applied at t = 0, a
+    /// gust) the bound does not hold; use [`Transient::run`].
+    pub fn run_checked(
+        &self,
+        x0: &[f64],
+        reference: &[f64],
+        rate: f64,
+        params: &TransientParams,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<TransientReport, SolveError> {
+        if reference.len() != self.system.len() || !rate.is_finite() {
+            return Err(SolveError::BadInput(format!(
+                "the reference state needs {} entries (got {}) and a finite growth rate (got {rate})",
+                self.system.len(),
+                reference.len()
+            )));
+        }
+        let a0 = amplitude_about(&self.system, x0, reference);
+        let mut broken: Option<(f64, SolveError)> = None;
+        let mut report = self.run_until(x0, params, &mut |t, x| {
+            observe(t, x);
+            let amplitude = amplitude_about(&self.system, x, reference);
+            let bound = SPURIOUS_GROWTH_FACTOR * a0 * (rate.max(0.0) * t).exp();
+            if a0 > 0.0 && amplitude > bound && broken.is_none() {
+                broken = Some((
+                    t,
+                    SolveError::SpuriousGrowth {
+                        time: t,
+                        amplitude,
+                        bound,
+                        rate,
+                        factor: SPURIOUS_GROWTH_FACTOR,
+                    },
+                ));
+                return false;
+            }
+            true
+        })?;
+        if let Some((_, e)) = broken {
+            report.failure = Some((report.steps, e));
+        }
+        Ok(report)
+    }
+
     /// March `params.steps` steps from the consistent state `x0`, calling `observe(t, state)`
     /// (t: time since the start of the march) at
     /// t = 0 and after every step. A failed step ends the march; it is reported, never hidden,
@@ -349,6 +433,20 @@ impl Transient {
         params: &TransientParams,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<TransientReport, SolveError> {
+        self.run_until(x0, params, &mut |t, x| {
+            observe(t, x);
+            true
+        })
+    }
+
+    /// [`Transient::run`] that also stops (with the steps done so far) when `observe` returns
+    /// false.
+    fn run_until(
+        &self,
+        x0: &[f64],
+        params: &TransientParams,
+        observe: &mut dyn FnMut(f64, &[f64]) -> bool,
+    ) -> Result<TransientReport, SolveError> {
         check_step(params.dt, params.scheme)?;
         if x0.len() != self.system.len() {
             return Err(SolveError::BadInput(format!(
@@ -361,7 +459,7 @@ impl Transient {
         let mut previous: Option<Vec<f64>> = None;
         let mut iterations = 0;
         let mut steps_at_roundoff = 0;
-        observe(0.0, &state);
+        let _ = observe(0.0, &state);
         for k in 0..params.steps {
             let before = state.clone();
             match self.step(
@@ -386,7 +484,14 @@ impl Transient {
                 }
             }
             previous = Some(before);
-            observe((k + 1) as f64 * params.dt, &state);
+            if !observe((k + 1) as f64 * params.dt, &state) {
+                return Ok(TransientReport {
+                    steps: k + 1,
+                    iterations,
+                    failure: None,
+                    steps_at_roundoff,
+                });
+            }
         }
         Ok(TransientReport {
             steps: params.steps,

@@ -7,7 +7,7 @@ use common::wing;
 use flexwing::eigen::{eigen_near, Pencil};
 use flexwing::static_solve::{self, SteadyParams};
 use flexwing::system::{System, SystemOptions};
-use flexwing::transient::{Scheme, Transient, TransientParams};
+use flexwing::transient::{Scheme, Transient, TransientParams, SPURIOUS_GROWTH_FACTOR};
 use flexwing::SolveError;
 use num_complex::Complex64;
 
@@ -375,6 +375,7 @@ fn shaft_twist_history(n: usize, torque: f64, dt: f64, steps: usize) -> Vec<f64>
     let params = TransientParams {
         dt,
         steps,
+        scheme: Scheme::Theta(0.5),
         ..Default::default()
     };
     let mut twist: Vec<f64> = Vec::new();
@@ -434,5 +435,83 @@ fn a_shaft_twisted_through_three_quarters_of_a_turn_and_back_switches_charts_exa
             "t = {t}: {} vs {exact}",
             big[k]
         );
+    }
+}
+
+/// The issue's case: the shipped wing at 25 m/s (below its 32.2 m/s flutter), released along
+/// its first mode by 0.01 m, dt = 0.005 s. Returns the report and the largest amplitude ratio.
+fn shipped_wing_release(
+    scheme: Scheme,
+    steps: usize,
+    checked: bool,
+) -> (flexwing::transient::TransientReport, f64) {
+    use flexwing::transient::{largest_growth_rate, release_along};
+    let sys = System::new(&wing(&[])).unwrap();
+    let inputs = sys.operating_point().clone();
+    let x0 = static_solve::solve(&sys, &SteadyParams::default(), None)
+        .unwrap()
+        .x;
+    let modes = flexwing::modes::modes_at(&sys, &inputs, &x0, 6).unwrap();
+    let start = release_along(&sys, &x0, &modes[0].vector, 0.01).unwrap();
+    let rate = largest_growth_rate(&sys, &inputs, &x0, 6).unwrap();
+    assert!(
+        rate <= 1e-9,
+        "below flutter every root is stable or neutral: {rate}"
+    );
+    let march = Transient::new(&sys).unwrap();
+    let params = TransientParams {
+        dt: 0.005,
+        steps,
+        scheme,
+        ..Default::default()
+    };
+    let amplitude = |x: &[f64]| {
+        (0..sys.n_elements())
+            .map(|e| (sys.element_state(x, e).u - sys.element_state(&x0, e).u).norm())
+            .fold(0.0, f64::max)
+    };
+    let mut worst = 0.0f64;
+    let mut observe = |_: f64, x: &[f64]| worst = worst.max(amplitude(x) / 0.01);
+    let report = if checked {
+        march
+            .run_checked(&start, &x0, rate, &params, &mut observe)
+            .unwrap()
+    } else {
+        march.run(&start, &params, &mut observe).unwrap()
+    };
+    (report, worst)
+}
+
+#[test]
+fn the_default_scheme_marches_a_stable_wing_without_spurious_growth() {
+    // Below flutter every root decays or is neutral: the free motion never exceeds its start.
+    let (report, worst) = shipped_wing_release(TransientParams::default().scheme, 6000, true);
+    assert!(report.failure.is_none(), "{:?}", report.failure);
+    assert!(worst <= 1.0 + 1e-9, "amplitude grew to {worst} x");
+}
+
+#[test]
+fn spurious_growth_of_the_midpoint_rule_is_an_error_not_a_result() {
+    // Issue 8: the midpoint rule grows this decaying motion (5.6x by step 4584, then its Newton
+    // fails). A checked march stops it as soon as it passes the factor the roots allow, with the
+    // states before it kept.
+    let (checked, worst) = shipped_wing_release(Scheme::Theta(0.5), 6000, true);
+    match &checked.failure {
+        Some((
+            step,
+            SolveError::SpuriousGrowth {
+                amplitude,
+                bound,
+                factor,
+                ..
+            },
+        )) => {
+            assert!(*step < 4585 && checked.steps == *step, "{checked:?}");
+            assert!(amplitude > bound && *factor == SPURIOUS_GROWTH_FACTOR);
+            // It stops at the first step past the bound: that step is the largest amplitude.
+            assert!(worst > SPURIOUS_GROWTH_FACTOR, "{worst}");
+            assert!((amplitude / 0.01 - worst).abs() < 1e-9 * worst, "{amplitude} {worst}");
+        }
+        other => panic!("expected SpuriousGrowth, got {other:?}"),
     }
 }
