@@ -33,24 +33,20 @@
 #![warn(missing_docs)]
 
 pub mod aero;
+pub mod analysis;
 pub mod beam;
 pub mod deck;
 pub mod error;
-pub mod flutter;
 pub mod model;
 pub mod presets;
-pub mod report;
 pub mod rotation;
 pub mod scalar;
 pub mod section;
+pub mod solve;
 pub mod system;
 
-pub mod eigen;
-pub mod modes;
-pub mod newton;
-pub mod static_solve;
-pub mod study;
-pub mod transient;
+pub use analysis::{flutter, report, study};
+pub use solve::{eigen, modes, newton, static_solve, transient};
 
 /// The types most programs need, in one import.
 pub mod prelude {

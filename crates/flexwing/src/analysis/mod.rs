@@ -1,0 +1,7 @@
+//! Analyses built on the solvers, as an aeroelastician runs them: stability sweeps over flight
+//! speed with flutter and divergence detection, the paper's studies (frequency tables, flutter
+//! against deflection, parametric flutter cases), and the reports users and bindings read.
+
+pub mod flutter;
+pub mod report;
+pub mod study;
