@@ -1,9 +1,11 @@
 //! `flexwing static` and `flexwing modes`.
 
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
-use anyhow::{Context, Result};
-use flexwing::deck::{self, Deck};
+use anyhow::{bail, Context, Result};
+use flexwing::deck::{self, limits, Deck};
 use flexwing::model::Model;
 use flexwing::modes::{self, Mode};
 use flexwing::report::{ModeReport, StaticReport};
@@ -22,9 +24,259 @@ pub struct Loaded {
     pub system: System,
 }
 
+// ---------------------------------------------------------------------------------------------
+// Limits of the command line and the memory budget
+
+/// Most modes one run may ask for (`--count`, `--modes`, `--mode`).
+pub const MAX_MODES: usize = 500;
+/// Most speeds in one stability sweep (each is a nonlinear steady state and an eigen solve;
+/// the sweep refines every crossing to 0.01 m/s by itself, so a finer grid buys nothing).
+pub const MAX_SWEEP_POINTS: usize = 10_000;
+/// Default memory budget [bytes] when `--max-memory` is not given (also capped by the memory
+/// available).
+pub const DEFAULT_MEMORY_LIMIT: u64 = 8 << 30;
+
+/// What a command will do, for its memory estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Work {
+    /// Steady solves only.
+    Static,
+    /// Eigen solves (modes, stability sweeps).
+    Eigen,
+    /// Eigen solve and time marching of `steps` steps.
+    Simulate { steps: usize },
+}
+
+/// Bytes per unknown of the system, measured with /usr/bin/time on the Patil wing meshed
+/// with 2500 and 5000 elements (6 inflow states): steady solve 1.7 kB, modes in vacuo 6.3 kB,
+/// modes with airloads, flutter and simulate 8.5-9.6 kB. The estimates take about twice that.
+const BYTES_PER_UNKNOWN_STATIC: u64 = 4_000;
+const BYTES_PER_UNKNOWN_EIGEN: u64 = 16_000;
+/// The model itself (sections and frames of each element).
+const BYTES_PER_ELEMENT: u64 = 2_000;
+/// The program, its tables and plots.
+const BASE_BYTES: u64 = 64 << 20;
+/// Per time step: its peak value, kept for the report (the history itself is streamed).
+const BYTES_PER_STEP: u64 = 8;
+
+/// The work of this run and its memory budget, set once by `main` before any work.
+static BUDGET: OnceLock<(Work, u64, String)> = OnceLock::new();
+
+/// Parse `4G`, `512M`, `100k`, `1000000` (bytes; binary multiples).
+pub fn parse_size(text: &str) -> Result<u64> {
+    let t = text.trim();
+    let (number, unit) = t
+        .find(|c: char| c.is_ascii_alphabetic())
+        .map_or((t, ""), |i| t.split_at(i));
+    let multiple: u64 = match unit.to_ascii_lowercase().trim_end_matches(['b', 'i']) {
+        "" => 1,
+        "k" => 1 << 10,
+        "m" => 1 << 20,
+        "g" => 1 << 30,
+        "t" => 1 << 40,
+        _ => bail!("--max-memory: unknown unit in `{text}` (use e.g. 4G, 512M)"),
+    };
+    let value: f64 = number
+        .trim()
+        .parse()
+        .with_context(|| format!("--max-memory: `{text}` is not a size (use e.g. 4G, 512M)"))?;
+    let bytes = value * multiple as f64;
+    if !(bytes.is_finite() && (1.0..1.8e19).contains(&bytes)) {
+        bail!("--max-memory: `{text}` is not a usable size (use e.g. 4G, 512M)");
+    }
+    Ok(bytes as u64)
+}
+
+/// Memory available to a new process [bytes] (`MemAvailable` of /proc/meminfo), if known.
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb.saturating_mul(1024))
+}
+
+/// A number for a message: plain when ordinary, in exponent form when very large or small.
+pub fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// `1.5 GB` style.
+fn gigabytes(bytes: u64) -> String {
+    format!("{:.2} GB", bytes as f64 / 1e9)
+}
+
+/// Record the work and the memory budget of this run (from `--max-memory`).
+pub fn set_budget(work: Work, max_memory: Option<&str>) -> Result<()> {
+    let available = available_memory();
+    let (limit, how) = match max_memory {
+        Some(text) => {
+            let limit = parse_size(text)?;
+            (limit, format!("--max-memory {text}"))
+        }
+        None => {
+            let limit = available.map_or(DEFAULT_MEMORY_LIMIT, |a| a.min(DEFAULT_MEMORY_LIMIT));
+            (
+                limit,
+                format!(
+                    "the default: the smaller of 8 GiB and the memory available{}; raise it \
+                     with --max-memory",
+                    available.map_or(String::new(), |a| format!(", {}", gigabytes(a)))
+                ),
+            )
+        }
+    };
+    let _ = BUDGET.set((work, limit, how));
+    Ok(())
+}
+
+/// Estimated peak memory of `work` on a model of this size [bytes].
+pub fn estimate_memory(size: &deck::ModelSize, work: Work) -> u64 {
+    let unknowns = size.unknowns(true) as u64;
+    let per_unknown = match work {
+        Work::Static => BYTES_PER_UNKNOWN_STATIC,
+        Work::Eigen | Work::Simulate { .. } => BYTES_PER_UNKNOWN_EIGEN,
+    };
+    let steps = match work {
+        Work::Simulate { steps } => steps as u64,
+        _ => 0,
+    };
+    BASE_BYTES
+        .saturating_add(unknowns.saturating_mul(per_unknown))
+        .saturating_add((size.elements as u64).saturating_mul(BYTES_PER_ELEMENT))
+        .saturating_add(steps.saturating_mul(BYTES_PER_STEP))
+}
+
+/// Refuse a model whose estimated memory exceeds the budget, before it is built.
+fn check_memory(deck: &Deck) -> Result<()> {
+    let Some((work, limit, how)) = BUDGET.get() else {
+        return Ok(());
+    };
+    let size = deck.size();
+    let need = estimate_memory(&size, *work);
+    if need > *limit {
+        let field = deck
+            .members
+            .iter()
+            .max_by_key(|(_, m)| m.elements)
+            .map(|(name, _)| format!("members.{name}.elements: "))
+            .unwrap_or_default();
+        bail!(
+            "{}: {field}the model has {} elements and about {} unknowns; this run would need \
+             about {} of memory, more than the limit of {} ({how}); use fewer elements",
+            deck.file_name(),
+            size.elements,
+            size.unknowns(true),
+            gigabytes(need),
+            gigabytes(*limit)
+        );
+    }
+    Ok(())
+}
+
+/// `--alpha`: a root angle of attack in degrees, positive nose-up.
+pub fn check_alpha(alpha: Option<f64>) -> Result<()> {
+    if let Some(a) = alpha {
+        if !(a.is_finite() && a.abs() < 90.0) {
+            bail!(
+                "--alpha: the root angle of attack must be between -90 and 90 degrees, positive \
+                 nose-up (got {})",
+                num(a)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `--count`, `--modes`: at least 1, at most [`MAX_MODES`].
+pub fn check_mode_count(flag: &str, n: usize) -> Result<()> {
+    if n == 0 {
+        bail!("{flag}: must be at least 1");
+    }
+    if n > MAX_MODES {
+        bail!("{flag}: {n} modes is more than the limit of {MAX_MODES}");
+    }
+    Ok(())
+}
+
+/// `--speeds FROM:TO:STEP`: the speeds must be airspeeds (at least [`limits::MIN_AIRSPEED`],
+/// at most [`limits::MAX_SPEED`]) and the grid at most [`MAX_SWEEP_POINTS`] points.
+pub fn check_sweep(spec: &str) -> Result<()> {
+    let parts: Vec<&str> = spec.split(':').collect();
+    let [from, to, step] = parts.as_slice() else {
+        bail!("--speeds: expected FROM:TO:STEP in m/s, got `{spec}`");
+    };
+    let number = |s: &str, what: &str| -> Result<f64> {
+        let v: f64 = s
+            .trim()
+            .parse()
+            .with_context(|| format!("--speeds: {what} `{s}` is not a number"))?;
+        if !v.is_finite() {
+            bail!("--speeds: {what} must be finite (got {v})");
+        }
+        Ok(v)
+    };
+    let (from, to, step) = (
+        number(from, "FROM")?,
+        number(to, "TO")?,
+        number(step, "STEP")?,
+    );
+    let (min, max) = (limits::MIN_AIRSPEED, limits::MAX_SPEED);
+    if from < min {
+        bail!(
+            "--speeds: FROM must be at least {min} m/s (got {}); the airloads need a nonzero \
+             airspeed, and the sweep resolves speeds to 0.01 m/s",
+            num(from)
+        );
+    }
+    if to > max {
+        bail!("--speeds: TO must be at most {max:e} m/s (got {})", num(to));
+    }
+    if !(to > from && step > 0.0) {
+        bail!(
+            "--speeds: need FROM < TO and STEP > 0 (got {}:{}:{})",
+            num(from),
+            num(to),
+            num(step)
+        );
+    }
+    let points = (to - from) / step + 1.0;
+    if points > MAX_SWEEP_POINTS as f64 {
+        bail!(
+            "--speeds: {spec} is {points:.0} speeds, more than the limit of \
+             {MAX_SWEEP_POINTS}; each is a steady solve and an eigen solve, and every crossing \
+             is refined to 0.01 m/s anyway: use a coarser STEP"
+        );
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Printing results
+
+/// Write `text` to stdout; an error (stdout closed by its reader, a full disk) is returned, not
+/// a panic. [`is_broken_pipe`] tells the closed stdout.
+pub fn emit(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| anyhow::Error::new(e).context("cannot write the results to stdout"))
+}
+
+/// Whether `e` is a write to a stdout that its reader closed (`flexwing ... | head -1`).
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
 /// Read the deck (or the built-in wing), apply the `--set` overrides and then the typed edits
-/// of `edit` (e.g. the value of `--alpha`), build the model (checking the deck, once) and the
-/// system.
+/// of `edit` (e.g. the value of `--alpha`), check the memory the run would need, build the
+/// model (checking the deck, once) and the system.
 pub fn load_with(
     args: &DeckArgs,
     aerodynamics: bool,
@@ -35,6 +287,7 @@ pub fn load_with(
         None => deck::read_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &args.overrides)?,
     };
     edit(&mut deck);
+    check_memory(&deck)?;
     let model = deck.to_model()?;
     let mut options = deck.system_options(aerodynamics);
     options.bending_correction &= !args.plain_element;
@@ -156,6 +409,7 @@ pub fn run_static(args: &StaticArgs) -> Result<()> {
         &l.model.title,
         &shape_charts(&l, &sol.x, "static shape"),
     )?;
+    table::commit_outputs()?;
     let tips: Vec<(String, usize)> = l
         .model
         .nodes
@@ -166,16 +420,16 @@ pub fn run_static(args: &StaticArgs) -> Result<()> {
     if args.deck.json {
         let mut out = serde_json::to_value(StaticReport::new(&l.model, &l.system, &sol))?;
         out["deck"] = json!(l.deck.file_name());
-        out["output_folder"] = json!(dir);
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        out["output_folder"] = json!(dir.display().to_string());
+        emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
-        println!("{} ({})", l.model.title, l.deck.file_name());
-        println!(
-            "static equilibrium: converged in {} Newton iterations, scaled residual {:.2e}, {} unknowns",
+        let mut text = format!("{} ({})\n", l.model.title, l.deck.file_name());
+        text.push_str(&format!(
+            "static equilibrium: converged in {} Newton iterations, scaled residual {:.2e}, {} unknowns\n",
             sol.iterations,
             sol.residual_norm,
             l.system.len()
-        );
+        ));
         let rows: Vec<Vec<String>> = tips
             .iter()
             .map(|(nm, j)| {
@@ -188,11 +442,12 @@ pub fn run_static(args: &StaticArgs) -> Result<()> {
                 ]
             })
             .collect();
-        print!(
-            "{}",
-            table::markdown_table(&["point", "u1 [m]", "u2 [m]", "u3 [m]"], &rows)
-        );
-        println!("wrote {}", dir.display());
+        text.push_str(&table::markdown_table(
+            &["point", "u1 [m]", "u2 [m]", "u3 [m]"],
+            &rows,
+        ));
+        text.push_str(&format!("wrote {}\n", dir.display()));
+        emit(&text)?;
     }
     Ok(())
 }
@@ -225,20 +480,44 @@ fn mode_charts(l: &Loaded, ms: &[Mode]) -> Vec<Chart> {
 
 pub fn run_modes(args: &ModesArgs) -> Result<()> {
     let l = load(&args.deck, args.aero)?;
+    if args.aero {
+        l.deck.require_airspeed()?;
+    }
+    if 2 * args.count > l.system.len() {
+        bail!(
+            "--count {}: the model has only {} unknowns, so at most {} modes",
+            args.count,
+            l.system.len(),
+            l.system.len() / 2
+        );
+    }
     let (x, state) = if args.deformed {
         (solve_static(&l)?.x, "deformed static equilibrium")
     } else {
         (l.system.initial_state(), "undeformed state")
     };
-    let ms = modes::modes(&l.system, &x, args.count).context("modal solution failed")?;
+    let ms = modes::modes(&l.system, &x, args.count).with_context(|| {
+        format!(
+            "modal solution failed (--count {} modes of a mesh of {} elements{})",
+            args.count,
+            l.system.n_elements(),
+            if l.system.n_elements() < args.count {
+                "; a coarse mesh has few modes: ask for fewer with --count or refine the mesh, \
+                 e.g. --set MEMBER.elements=8"
+            } else {
+                ""
+            }
+        )
+    })?;
     let dir = out_dir(&args.deck.out, "modes")?;
     write_modes(&dir, &l, &ms)?;
+    table::commit_outputs()?;
     if args.deck.json {
-        let out = json!({"deck": l.deck.file_name(), "about": state, "unknowns": l.system.len(), "modes": ModeReport::list(&ms), "output_folder": dir});
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        let out = json!({"deck": l.deck.file_name(), "about": state, "unknowns": l.system.len(), "modes": ModeReport::list(&ms), "output_folder": dir.display().to_string()});
+        emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
-        println!(
-            "{} ({}), modes about the {state}",
+        let mut text = format!(
+            "{} ({}), modes about the {state}\n",
             l.model.title,
             l.deck.file_name()
         );
@@ -254,11 +533,12 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
                 ]
             })
             .collect();
-        print!(
-            "{}",
-            table::markdown_table(&["mode", "omega [rad/s]", "f [Hz]", "kind"], &rows)
-        );
-        println!("wrote {}", dir.display());
+        text.push_str(&table::markdown_table(
+            &["mode", "omega [rad/s]", "f [Hz]", "kind"],
+            &rows,
+        ));
+        text.push_str(&format!("wrote {}\n", dir.display()));
+        emit(&text)?;
     }
     Ok(())
 }
@@ -314,4 +594,50 @@ fn write_modes(dir: &Path, l: &Loaded, ms: &[Mode]) -> Result<()> {
         &mode_charts(l, ms),
     )?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse_in_binary_multiples() {
+        assert_eq!(parse_size("4G").unwrap(), 4 << 30);
+        assert_eq!(parse_size("512M").unwrap(), 512 << 20);
+        assert_eq!(parse_size("1.5GiB").unwrap(), 3 << 29);
+        assert_eq!(parse_size("1000").unwrap(), 1000);
+        assert!(parse_size("12Q").is_err());
+        assert!(parse_size("-1G").is_err());
+        assert!(parse_size("nanG").is_err());
+        assert!(parse_size("1e30T").is_err());
+    }
+
+    #[test]
+    fn sweep_limits() {
+        assert!(check_sweep("1:45:0.5").is_ok());
+        assert!(check_sweep("0.01:10:0.001").is_ok()); // 9991 speeds
+        let e = check_sweep("0.01:11:0.001").unwrap_err().to_string();
+        assert!(e.contains("limit of 10000"), "{e}");
+        assert!(check_sweep("0.009:1:0.1").is_err());
+        assert!(check_sweep("1:1e7:1e3").is_err());
+    }
+
+    #[test]
+    fn memory_estimate_grows_with_the_model_and_the_work() {
+        let size = deck::ModelSize {
+            elements: 1000,
+            nodes: 1001,
+            inflow_states: 6000,
+        };
+        // 1000 * 18 + 1001 * 6 + 6000 = 30006 unknowns.
+        assert_eq!(size.unknowns(true), 30006);
+        let s = estimate_memory(&size, Work::Static);
+        assert_eq!(s, BASE_BYTES + 30006 * 4_000 + 1000 * 2_000);
+        let e = estimate_memory(&size, Work::Eigen);
+        assert_eq!(e, BASE_BYTES + 30006 * 16_000 + 1000 * 2_000);
+        assert_eq!(
+            estimate_memory(&size, Work::Simulate { steps: 1000 }),
+            e + 8000
+        );
+    }
 }

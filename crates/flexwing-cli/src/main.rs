@@ -11,8 +11,10 @@ mod table;
 #[cfg(test)]
 mod test_support;
 
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Args, Parser, Subcommand};
 
@@ -58,6 +60,10 @@ pub struct DeckArgs {
     /// Output folder for CSV files and plots (default: out/<command>).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Memory budget of the run, e.g. `4G`, `512M` (default: the smaller of 8 GiB and the
+    /// memory available); a model whose estimated need exceeds it is refused before it is built.
+    #[arg(long, value_name = "SIZE")]
+    pub max_memory: Option<String>,
 }
 
 #[derive(Args, Debug)]
@@ -138,19 +144,159 @@ pub struct ReproduceArgs {
     pub json: bool,
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
+/// Exit code of a run whose stdout was closed by its reader (as a shell reports SIGPIPE).
+const EXIT_BROKEN_PIPE: u8 = 141;
+
+/// Set by the panic hook when a `println!` found stdout closed (broken pipe).
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+/// Set by the panic hook when a `println!` could not write stdout for another reason (full disk).
+static STDOUT_FAILED: AtomicBool = AtomicBool::new(false);
+
+/// A panic of `println!`/`eprintln!` (stdout closed by `| head`, a full disk) is not a bug of
+/// the run: note it quietly, so that `main` can finish the run's files and exit cleanly. Every
+/// other panic is reported as usual.
+fn install_panic_hook() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if message.starts_with("failed printing to stdout") {
+            if message.contains("Broken pipe") || message.contains("os error 32") {
+                STDOUT_CLOSED.store(true, Ordering::SeqCst);
+            } else {
+                STDOUT_FAILED.store(true, Ordering::SeqCst);
+            }
+            return;
+        }
+        if message.starts_with("failed printing to stderr") {
+            return;
+        }
+        default(info);
+    }));
+}
+
+/// The output folder of a command, and its name for the lock file.
+fn output_folder(cli: &Command) -> (PathBuf, &'static str) {
+    let (given, name) = match cli {
+        Command::Static(a) => (&a.deck.out, "static"),
+        Command::Modes(a) => (&a.deck.out, "modes"),
+        Command::Flutter(a) => (&a.deck.out, "flutter"),
+        Command::Simulate(a) => (&a.deck.out, "simulate"),
+        Command::Reproduce(a) => (&a.out, "reproduce"),
+    };
+    (
+        given
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(name)),
+        name,
+    )
+}
+
+/// Checks of the command line that need no deck, before any work.
+fn check_arguments(cli: &Command) -> anyhow::Result<()> {
+    let (dir, _) = output_folder(cli);
+    if dir.to_str().is_none() {
+        anyhow::bail!(
+            "--out: the folder name {} is not valid UTF-8; flexwing names the output folder in \
+             its text and JSON results, so it needs a UTF-8 name",
+            dir.display()
+        );
+    }
+    let deck_args = match cli {
+        Command::Static(a) => Some((&a.deck, commands::Work::Static)),
+        Command::Modes(a) => Some((&a.deck, commands::Work::Eigen)),
+        Command::Flutter(a) => Some((&a.deck, commands::Work::Eigen)),
+        Command::Simulate(a) => Some((&a.deck, commands::Work::Simulate { steps: a.steps })),
+        Command::Reproduce(_) => None,
+    };
+    if let Some((d, work)) = deck_args {
+        commands::set_budget(work, d.max_memory.as_deref())?;
+    }
+    match cli {
+        Command::Flutter(a) => {
+            commands::check_alpha(a.alpha)?;
+            commands::check_sweep(&a.speeds)?;
+            commands::check_mode_count("--modes", a.modes)?;
+        }
+        Command::Simulate(a) => {
+            commands::check_alpha(a.alpha)?;
+            simulate_cmd::check_arguments(a)?;
+        }
+        Command::Modes(a) => commands::check_mode_count("--count", a.count)?,
+        _ => {}
+    }
+    Ok(())
+}
+
+fn run(command: Command) -> anyhow::Result<()> {
+    match command {
         Command::Static(a) => commands::run_static(&a),
         Command::Modes(a) => commands::run_modes(&a),
         Command::Flutter(a) => flutter_cmd::run(&a),
         Command::Simulate(a) => simulate_cmd::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
+    }
+}
+
+/// Print an error on stderr; a failing stderr is ignored (nothing else can be said).
+fn report_error(e: &anyhow::Error) {
+    let _ = writeln!(std::io::stderr(), "error: {e:#}");
+}
+
+fn main() -> ExitCode {
+    install_panic_hook();
+    let cli = Cli::parse();
+    if let Err(e) = check_arguments(&cli.command) {
+        report_error(&e);
+        return ExitCode::from(1);
+    }
+    let (dir, name) = output_folder(&cli.command);
+    let command_line: Vec<String> = std::env::args().map(|a| a.replace('\n', " ")).collect();
+    let session = match table::OutputSession::begin(&dir, &command_line.join(" ")) {
+        Ok(s) => s,
+        Err(e) => {
+            report_error(&e.context(format!("flexwing {name}")));
+            return ExitCode::from(1);
+        }
     };
+    // `flutter` writes its whole set of files in one go after the sweep; an error after that is
+    // the verdict "the stability answer is unknown" on a complete result, which is kept.
+    let keeps_files_on_error = matches!(cli.command, Command::Flutter(_));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run(cli.command)));
+    let closed = STDOUT_CLOSED.load(Ordering::SeqCst)
+        || matches!(&outcome, Ok(Err(e)) if commands::is_broken_pipe(e));
+    let result = match outcome {
+        // A command commits its files itself before it prints; this commits what a command
+        // that does not (or that wrote its files and then failed on purpose) left staged.
+        Ok(Ok(())) => table::commit_outputs(),
+        Ok(Err(e)) if closed => table::commit_outputs().and(Err(e)),
+        Ok(Err(e)) if keeps_files_on_error && table::writes_succeeded() => {
+            table::commit_outputs().and(Err(e))
+        }
+        // Otherwise a failed run leaves the old files: what it staged is discarded with the
+        // session (a command whose partial result is complete, like a time history up to a
+        // failed step, commits it itself before it fails).
+        Ok(Err(e)) => Err(e),
+        // stdout failed inside a `println!`: the files are complete, the printing is not.
+        Err(_) if closed || STDOUT_FAILED.load(Ordering::SeqCst) => {
+            table::commit_outputs().and(Err(anyhow::anyhow!("cannot write the results to stdout")))
+        }
+        // A bug: the staged files are discarded with the session.
+        Err(_) => {
+            drop(session);
+            return ExitCode::from(101);
+        }
+    };
+    drop(session);
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(_) if closed => ExitCode::from(EXIT_BROKEN_PIPE),
         Err(e) => {
-            eprintln!("error: {e:#}");
+            report_error(&e);
             ExitCode::from(1)
         }
     }

@@ -153,17 +153,19 @@ pub fn draw(path: &Path, chart: &Chart) -> Result<()> {
     // Check before creating the backend: a dropped backend still writes its file.
     validate_fixed_ranges(std::slice::from_ref(chart))?;
     ensure_font()?;
-    let result = match format {
-        OutputFormat::Png => {
-            let root = BitMapBackend::new(path, DEFAULT_SIZE).into_drawing_area();
-            render_single(&root, chart).and_then(|()| root.present().map_err(Into::into))
-        }
-        OutputFormat::Svg => {
-            let root = SVGBackend::new(path, DEFAULT_SIZE).into_drawing_area();
-            render_single(&root, chart).and_then(|()| root.present().map_err(Into::into))
-        }
-    };
-    result.with_context(|| format!("drawing chart to {}", path.display()))
+    crate::table::write_output(path, |tmp| {
+        let result = match format {
+            OutputFormat::Png => {
+                let root = BitMapBackend::new(tmp, DEFAULT_SIZE).into_drawing_area();
+                render_single(&root, chart).and_then(|()| root.present().map_err(Into::into))
+            }
+            OutputFormat::Svg => {
+                let root = SVGBackend::new(tmp, DEFAULT_SIZE).into_drawing_area();
+                render_single(&root, chart).and_then(|()| root.present().map_err(Into::into))
+            }
+        };
+        result.with_context(|| format!("drawing chart to {}", path.display()))
+    })
 }
 
 /// Draw `charts` as panels stacked vertically (first chart on top) under a
@@ -197,17 +199,21 @@ pub fn draw_stacked(path: &Path, title: &str, charts: &[Chart]) -> Result<()> {
         .saturating_mul(panels)
         .saturating_add(title_height);
     let size = (STACKED_WIDTH, height);
-    let result = match format {
-        OutputFormat::Png => {
-            let root = BitMapBackend::new(path, size).into_drawing_area();
-            render_stacked(&root, title, charts).and_then(|()| root.present().map_err(Into::into))
-        }
-        OutputFormat::Svg => {
-            let root = SVGBackend::new(path, size).into_drawing_area();
-            render_stacked(&root, title, charts).and_then(|()| root.present().map_err(Into::into))
-        }
-    };
-    result.with_context(|| format!("drawing stacked chart to {}", path.display()))
+    crate::table::write_output(path, |tmp| {
+        let result = match format {
+            OutputFormat::Png => {
+                let root = BitMapBackend::new(tmp, size).into_drawing_area();
+                render_stacked(&root, title, charts)
+                    .and_then(|()| root.present().map_err(Into::into))
+            }
+            OutputFormat::Svg => {
+                let root = SVGBackend::new(tmp, size).into_drawing_area();
+                render_stacked(&root, title, charts)
+                    .and_then(|()| root.present().map_err(Into::into))
+            }
+        };
+        result.with_context(|| format!("drawing stacked chart to {}", path.display()))
+    })
 }
 
 // ---------------------------------------------------------------------------

@@ -6,7 +6,7 @@ use flexwing::transient::{release_along, Scheme, Transient, TransientParams};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
-use crate::commands::{load_with, out_dir, solve_static};
+use crate::commands::{check_mode_count, emit, load_with, num, out_dir, solve_static};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::SimulateArgs;
@@ -31,10 +31,31 @@ fn parse_scheme(spec: &str) -> Result<Scheme> {
     }
 }
 
-pub fn run(args: &SimulateArgs) -> Result<()> {
-    let scheme = parse_scheme(&args.scheme)?;
+/// Most time steps of one run (the history is streamed to disk, but the run time grows with
+/// the steps: 1e7 steps of the 8-element wing take hours).
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// Most points drawn per curve of the history plot; a longer history is thinned evenly (every
+/// k-th step), the CSV file keeps every step.
+const MAX_PLOT_POINTS: usize = 20_000;
+
+/// Checks of the command line before any work.
+pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
+    parse_scheme(&args.scheme)?;
     if args.mode == 0 {
         bail!("--mode: modes are numbered from 1");
+    }
+    check_mode_count("--mode", args.mode)?;
+    if args.steps == 0 {
+        bail!("--steps: must be at least 1");
+    }
+    if args.steps > MAX_STEPS {
+        bail!(
+            "--steps: {} steps is more than the limit of {MAX_STEPS} for one run (the history \
+             is written to disk as it goes, about 150 bytes a step; the run time grows with the \
+             steps); run in parts from the end state or use a larger --dt",
+            args.steps
+        );
     }
     if !(args.dt.is_finite() && args.dt > 0.0) {
         bail!(
@@ -45,9 +66,28 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     if !(args.amplitude.is_finite() && args.amplitude > 0.0) {
         bail!(
             "--amplitude: must be positive and finite (got {}) [m]",
-            args.amplitude
+            num(args.amplitude)
         );
     }
+    if let Some(u) = args.speed {
+        let (min, max) = (
+            flexwing::deck::limits::MIN_AIRSPEED,
+            flexwing::deck::limits::MAX_SPEED,
+        );
+        if !(u.is_finite() && (min..=max).contains(&u)) {
+            bail!(
+                "--speed: the flight speed must be between {min} and {max:e} m/s (got {}); time \
+                 marching with airloads needs the airflow",
+                num(u)
+            );
+        }
+    }
+    Ok(())
+}
+
+pub fn run(args: &SimulateArgs) -> Result<()> {
+    check_arguments(args)?;
+    let scheme = parse_scheme(&args.scheme)?;
     let l = load_with(&args.deck, true, |d| {
         if let Some(a) = args.alpha {
             d.set_root_aoa_deg(a);
@@ -56,6 +96,18 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             d.set_flight_speed(u);
         }
     })?;
+    l.deck.require_airspeed()?;
+    // The release is a perturbation of the steady state: its largest element-centre
+    // displacement cannot exceed the length of the structure.
+    let structure_length: f64 = l.model.elements.iter().map(|e| e.length).sum();
+    if args.amplitude > structure_length {
+        bail!(
+            "--amplitude: {} m is more than the length of the whole structure ({} m); the \
+             release is a perturbation along a mode: give a fraction of the span, e.g. 0.01",
+            num(args.amplitude),
+            num(structure_length)
+        );
+    }
     let x0 = solve_static(&l)?.x;
     let ms =
         modes::modes(&l.system, &x0, args.mode).context("modes about the steady state failed")?;
@@ -88,46 +140,69 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed_precise}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut rows: Vec<Vec<f64>> = Vec::with_capacity(args.steps + 1);
-    let report = march.run(&start, &params, &mut |t, x| {
-        let e = l.system.element_state(x, watch);
-        let e0 = l.system.element_state(&x0, watch);
-        let du = e.u - e0.u;
-        let dth = e.theta - e0.theta;
-        rows.push(vec![t, du[0], du[1], du[2], dth[0], dth[1], dth[2]]);
-        bar.inc(1);
-    })?;
-    bar.finish_and_clear();
     let dir = out_dir(&args.deck.out, "simulate")?;
     let header = [
         "time_s", "du1_m", "du2_m", "du3_m", "dtheta1", "dtheta2", "dtheta3",
     ];
-    table::write_csv(&dir.join("history.csv"), &header, &rows)?;
-    let series = |k: usize| rows.iter().map(|r| (r[0], r[k])).collect::<Vec<_>>();
+    // The history goes to disk as it is computed; memory keeps one peak value per step and at
+    // most MAX_PLOT_POINTS rows for the plot.
+    let mut csv = table::CsvStream::create(&dir.join("history.csv"), &header)?;
+    let thin = (args.steps + 1).div_ceil(MAX_PLOT_POINTS).max(1);
+    let mut plotted: Vec<[f64; 3]> = Vec::new();
+    let mut peaks: Vec<f64> = Vec::new();
+    let mut write_error: Option<anyhow::Error> = None;
+    let e0 = l.system.element_state(&x0, watch);
+    let report = march.run(&start, &params, &mut |t, x| {
+        let e = l.system.element_state(x, watch);
+        let du = e.u - e0.u;
+        let dth = e.theta - e0.theta;
+        let row = [t, du[0], du[1], du[2], dth[0], dth[1], dth[2]];
+        if write_error.is_none() {
+            if let Err(err) = csv.push(&row) {
+                write_error = Some(err);
+            }
+        }
+        if peaks.len().is_multiple_of(thin) {
+            plotted.push([t, du[2], dth[0]]);
+        }
+        peaks.push(du[2].abs().max(dth[0].abs()));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    if let Some(err) = write_error {
+        return Err(err);
+    }
+    csv.finish()?;
     let mut u3 = Chart::new("", "", "u3 - steady [m]");
-    u3.series.push(Series::new("", series(3), Style::Line));
+    u3.series.push(Series::new(
+        "",
+        plotted.iter().map(|r| (r[0], r[1])).collect(),
+        Style::Line,
+    ));
     let mut th = Chart::new("", "time [s]", "theta1 - steady (WM)");
-    th.series.push(Series::new("", series(4), Style::Line));
+    th.series.push(Series::new(
+        "",
+        plotted.iter().map(|r| (r[0], r[2])).collect(),
+        Style::Line,
+    ));
     let title = format!(
         "{}: release along mode {} ({:.2} rad/s, Re s = {:.3} 1/s), element {}",
         l.model.title, args.mode, mode.frequency, mode.eigenvalue.re, watch
     );
     plot::draw_stacked_png_svg(&dir, "history", &title, &[u3, th])?;
-    let peak = |from: usize| {
-        rows[from..]
-            .iter()
-            .fold(0.0_f64, |m, r| m.max(r[3].abs().max(r[4].abs())))
-    };
-    let tail = rows.len().saturating_sub((rows.len() / 10).max(1));
-    let head = (rows.len() / 10).max(1).min(rows.len());
+    // The history is complete up to the last step done, also when a step failed.
+    table::commit_outputs()?;
     let peak_between = |from: usize, to: usize| {
-        rows[from..to]
+        peaks[from.min(peaks.len())..to.min(peaks.len())]
             .iter()
-            .fold(0.0_f64, |m, r| m.max(r[3].abs().max(r[4].abs())))
+            .fold(0.0_f64, |m, &p| m.max(p))
     };
+    let n = peaks.len();
+    let tail = n.saturating_sub((n / 10).max(1));
+    let head = (n / 10).max(1).min(n);
     if args.deck.json {
-        println!(
-            "{}",
+        emit(&format!(
+            "{}\n",
             serde_json::to_string_pretty(&json!({
                 "mode": {"number": args.mode, "eigenvalue": [mode.eigenvalue.re, mode.eigenvalue.im], "kind": mode.kind.name()},
                 "watched_element": watch,
@@ -137,21 +212,20 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
                 "steps_at_roundoff": report.steps_at_roundoff,
                 "failure": report.failure.as_ref().map(|(k, e)| json!({"step": k, "time": *k as f64 * args.dt, "error": e.to_string()})),
                 "peak_u3_or_theta1_first_tenth": peak_between(0, head),
-                "peak_u3_or_theta1_last_tenth": peak(tail),
-                "output_folder": dir,
+                "peak_u3_or_theta1_last_tenth": peak_between(tail, n),
+                "output_folder": dir.display().to_string(),
             }))?
-        );
+        ))?;
     } else {
-        println!("{title}");
-        println!(
-            "{} steps of {} s, {} Newton iterations; largest |du3|, |dtheta1| over the last tenth: {:.4e} (start {:.4e})",
+        emit(&format!(
+            "{title}\n{} steps of {} s, {} Newton iterations; largest |du3|, |dtheta1| over the last tenth: {:.4e} (start {:.4e})\nwrote {}\n",
             report.steps,
             args.dt,
             report.iterations,
-            peak(tail),
-            peak(0)
-        );
-        println!("wrote {}", dir.display());
+            peak_between(tail, n),
+            peak_between(0, n),
+            dir.display()
+        ))?;
     }
     if let Some((k, e)) = &report.failure {
         let hint = if scheme == Scheme::Theta(0.5) {

@@ -36,6 +36,8 @@ use std::path::Path;
 
 use crate::model::Model;
 
+pub use validate::limits;
+
 pub use schema::{
     AeroSettings, Deck, DistributedLoadInput, FlightSettings, FrameInput, GravityInput,
     LumpedInertia, LumpedMassInput, MemberInput, PointLoadInput, Rigidity, SectionInput,
@@ -47,6 +49,33 @@ pub const PATIL_WING: &str = include_str!("../../../models/patil-wing.toml");
 
 /// File name used in error messages for [`PATIL_WING`].
 pub const PATIL_WING_NAME: &str = "models/patil-wing.toml";
+
+/// Size of a deck's model, from [`Deck::size`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ModelSize {
+    /// Beam elements.
+    pub elements: usize,
+    /// Nodes (an upper bound: shared key points are counted once per member).
+    pub nodes: usize,
+    /// Peters inflow states of the lifting elements, in all.
+    pub inflow_states: usize,
+}
+
+impl ModelSize {
+    /// Unknowns of the assembled system: 18 per element (u, θ, F, M, P, H), 6 per node
+    /// (displacement and rotation, or the reactions), and the inflow states if `aerodynamics`.
+    pub fn unknowns(&self, aerodynamics: bool) -> usize {
+        let structure = self
+            .elements
+            .saturating_mul(18)
+            .saturating_add(self.nodes.saturating_mul(6));
+        if aerodynamics {
+            structure.saturating_add(self.inflow_states)
+        } else {
+            structure
+        }
+    }
+}
 
 /// A deck error: which file, which field, and what is wrong.
 ///
@@ -251,6 +280,52 @@ impl Deck {
     /// Member `name`, to edit in code (mesh, section, airfoil); checked by [`Deck::to_model`].
     pub fn member_mut(&mut self, name: &str) -> Option<&mut MemberInput> {
         self.members.get_mut(name)
+    }
+
+    /// Size of the model this deck will mesh into, counted from the deck alone (nothing is
+    /// built), so that a caller can estimate the memory of a run before it allocates.
+    ///
+    /// `nodes` is an upper bound (members that share key points share their nodes).
+    pub fn size(&self) -> ModelSize {
+        let mut size = ModelSize::default();
+        for m in self.members.values() {
+            size.elements = size.elements.saturating_add(m.elements);
+            size.nodes = size.nodes.saturating_add(m.elements.saturating_add(1));
+            if let Some(a) = &m.aero {
+                size.inflow_states = size
+                    .inflow_states
+                    .saturating_add(m.elements.saturating_mul(a.inflow_states));
+            }
+        }
+        size
+    }
+
+    /// The flight speed [m/s] of an analysis that needs the airflow (modes with airloads, time
+    /// marching), checked: a deck with a lifting member needs `flight.speed` of at least
+    /// [`limits::MIN_AIRSPEED`]. `None` if the deck has no lifting member (in vacuo).
+    pub fn require_airspeed(&self) -> Result<Option<f64>, DeckError> {
+        let Some((name, _)) = self.members.iter().find(|(_, m)| m.aero.is_some()) else {
+            return Ok(None);
+        };
+        let error = |message: String| DeckError {
+            file: self.file_name.clone(),
+            field: "flight.speed".into(),
+            message,
+        };
+        match self.flight.and_then(|f| f.speed) {
+            Some(u) if u >= limits::MIN_AIRSPEED => Ok(Some(u)),
+            Some(u) => Err(error(format!(
+                "{u} m/s is below {} m/s: member `{name}` carries airloads, and this analysis \
+                 needs the airflow (the inflow equations are singular at zero speed); give the \
+                 flight speed [m/s, forward along a2]",
+                limits::MIN_AIRSPEED
+            ))),
+            None => Err(error(format!(
+                "required: member `{name}` carries airloads, and this analysis needs a flight \
+                 speed of at least {} m/s [forward along a2]",
+                limits::MIN_AIRSPEED
+            ))),
+        }
     }
 
     fn flight_mut(&mut self) -> &mut FlightSettings {

@@ -510,7 +510,10 @@ fn spurious_growth_of_the_midpoint_rule_is_an_error_not_a_result() {
             assert!(amplitude > bound && *factor == SPURIOUS_GROWTH_FACTOR);
             // It stops at the first step past the bound: that step is the largest amplitude.
             assert!(worst > SPURIOUS_GROWTH_FACTOR, "{worst}");
-            assert!((amplitude / 0.01 - worst).abs() < 1e-9 * worst, "{amplitude} {worst}");
+            assert!(
+                (amplitude / 0.01 - worst).abs() < 1e-9 * worst,
+                "{amplitude} {worst}"
+            );
         }
         other => panic!("expected SpuriousGrowth, got {other:?}"),
     }

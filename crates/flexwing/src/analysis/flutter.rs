@@ -260,8 +260,8 @@ impl Linearizer<'_> {
                 },
                 None,
             )
-                .map(|sol| sol.x)
-                .map_err(|_| e),
+            .map(|sol| sol.x)
+            .map_err(|_| e),
             Err(e) => Err(e),
         }
     }

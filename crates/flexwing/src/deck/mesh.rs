@@ -21,14 +21,15 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::de::child;
 use super::schema::{Deck, LumpedInertia, MemberInput, SuctionUpwashSetting, SupportKind};
-use super::validate::{direction, finite3, positive};
+use super::validate::limits::{
+    GYRATION_RANGE, MAX_CURVATURE, MAX_ELEMENTS_PER_MEMBER, MAX_LENGTH, MAX_LOAD,
+    MAX_LUMPED_INERTIA, MAX_LUMPED_MASS,
+};
+use super::validate::{bounded, bounded3, direction, finite3, positive};
 use super::{sections, validate, FieldError};
 use crate::model::{
     DistributedLoad, Element, FrameMotion, LumpedMass, Member, Model, Node, PointLoad, Support,
 };
-
-/// Most elements accepted in one member.
-const MAX_ELEMENTS_PER_MEMBER: usize = 1_000_000;
 
 /// Smallest |sin| of the angle between the b2 reference and b1 that is not "parallel".
 const MIN_B2_SINE: f64 = 1e-3;
@@ -48,6 +49,7 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
     }
     mesh.apply_supports(deck)?;
     mesh.check_boundary_conditions()?;
+    mesh.check_axial_redundancy(deck)?;
 
     let mut point_loads = Vec::with_capacity(deck.point_loads.len());
     for (i, load) in deck.point_loads.iter().enumerate() {
@@ -55,6 +57,8 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
         let node = mesh.point_node(deck, &child(&prefix, "point"), &load.point)?;
         finite3(&child(&prefix, "force"), &load.force)?;
         finite3(&child(&prefix, "moment"), &load.moment)?;
+        bounded3(&child(&prefix, "force"), &load.force, MAX_LOAD, "N")?;
+        bounded3(&child(&prefix, "moment"), &load.moment, MAX_LOAD, "N m")?;
         point_loads.push(PointLoad {
             node,
             force: Vector3::from(load.force),
@@ -82,6 +86,8 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
             })?;
         finite3(&child(&prefix, "force"), &load.force)?;
         finite3(&child(&prefix, "moment"), &load.moment)?;
+        bounded3(&child(&prefix, "force"), &load.force, MAX_LOAD, "N/m")?;
+        bounded3(&child(&prefix, "moment"), &load.moment, MAX_LOAD, "N")?;
         distributed_loads.extend(member.elements.clone().map(|element| DistributedLoad {
             element,
             force: Vector3::from(load.force),
@@ -95,7 +101,9 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
         let prefix = format!("lumped_masses[{i}]");
         let node = mesh.point_node(deck, &child(&prefix, "point"), &body.point)?;
         positive(&child(&prefix, "mass"), body.mass)?;
+        bounded(&child(&prefix, "mass"), body.mass, MAX_LUMPED_MASS, "kg")?;
         finite3(&child(&prefix, "offset"), &body.offset)?;
+        bounded3(&child(&prefix, "offset"), &body.offset, MAX_LENGTH, "m")?;
         let inertia = lumped_inertia(&child(&prefix, "inertia"), body.inertia.as_ref())?;
         lumped_masses.push(LumpedMass {
             node,
@@ -235,6 +243,7 @@ impl Mesh {
         }
         direction(&field("b2"), &member.b2)?;
         finite3(&field("curvature"), &member.curvature)?;
+        bounded3(&field("curvature"), &member.curvature, MAX_CURVATURE, "1/m")?;
         let section = sections::build(&field("section"), &member.section)?;
         let airfoil = member.aero.as_ref().map(|a| crate::model::Airfoil {
             chord: a.chord,
@@ -272,6 +281,9 @@ impl Mesh {
             }
             straight(&prefix, member, &keys, &k)?
         };
+
+        let member_length: f64 = geometry.elements.iter().map(|(_, l)| l).sum();
+        section_plausible(&field("section"), member, member_length)?;
 
         let member_index = self.members.len();
         let first_element = self.elements.len();
@@ -522,6 +534,7 @@ fn curved<'d>(
         .ok_or_else(|| required("length", "the arc length of the member [m]"))?;
     direction(&field("tangent"), &tangent)?;
     positive(&field("length"), length)?;
+    bounded(&field("length"), length, MAX_LENGTH, "m")?;
 
     let t = Vector3::from(tangent).normalize();
     let b2_ref = Vector3::from(member.b2);
@@ -674,6 +687,15 @@ fn lumped_inertia(
     if m.iter().any(|x| !x.is_finite()) {
         return Err(FieldError::new(field, "all entries must be finite"));
     }
+    if let Some(x) = m.iter().find(|x| x.abs() > MAX_LUMPED_INERTIA) {
+        return Err(FieldError::new(
+            field,
+            format!(
+                "entry {x:e} kg m^2 is beyond the limit of {MAX_LUMPED_INERTIA:e} kg m^2; check the \
+                 units (SI)"
+            ),
+        ));
+    }
     let scale = m.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     if (m - m.transpose()).iter().any(|x| x.abs() > 1e-9 * scale) {
         return Err(FieldError::new(
@@ -692,6 +714,208 @@ fn lumped_inertia(
         ));
     }
     Ok(m)
+}
+
+/// Checks of a section against its member: the radii of gyration sqrt(i/mu) and the mass-centre
+/// offset against the member length (and the chord of a lifting member). The inertias are per
+/// unit length (kg m); a radius of gyration longer than the member means a total inertia or a
+/// unit slip, and an offset beyond the member (or the chord) a unit or sign slip.
+fn section_plausible(prefix: &str, member: &MemberInput, length: f64) -> Result<(), FieldError> {
+    let s = &member.section;
+    let (lo, hi) = GYRATION_RANGE;
+    for (key, i) in [("i11", s.i11), ("i22", s.i22), ("i33", s.i33)] {
+        let r = (i / s.mu).sqrt();
+        if !(r >= lo * length && r <= hi * length) {
+            return Err(FieldError::new(
+                child(prefix, key),
+                format!(
+                    "the radius of gyration sqrt({key}/mu) = {r:.3e} m is {} the member length \
+                     {length:.6} m (accepted: {lo:e} to {hi} times it); {key} is the inertia per \
+                     unit length about the mass centre [kg m = kg m^2/m], not the inertia of the \
+                     whole member",
+                    if r > hi * length {
+                        "longer than"
+                    } else {
+                        "negligible against"
+                    }
+                ),
+            ));
+        }
+    }
+    let conventions = "cg = [xi2, xi3] is the offset of the mass centre from the beam reference \
+                       axis in metres, xi2 positive toward b2 (toward the leading edge of a \
+                       lifting surface), xi3 positive toward b3";
+    let (limit, what) = match &member.aero {
+        Some(a) => (a.chord, format!("the chord {} m", a.chord)),
+        None => (length, format!("the member length {length:.6} m")),
+    };
+    if let Some(x) = s.cg.iter().find(|x| x.abs() > limit) {
+        return Err(FieldError::new(
+            child(prefix, "cg"),
+            format!(
+                "the mass centre is {} m from the reference axis, more than {what}; {conventions}",
+                x.abs()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Whether a section has no axial flexibility (EA rigid): its flexibility row and column of
+/// extension are zero.
+fn axially_rigid(section: &crate::section::Section) -> bool {
+    (0..6).all(|j| section.compliance[(0, j)] == 0.0 && section.compliance[(j, 0)] == 0.0)
+}
+
+/// An element whose member is straight (k2 = k3 = 0): its chords are the segments of the
+/// polyline.
+fn straight_member(deck: &Deck, name: &str) -> bool {
+    deck.members
+        .get(name)
+        .is_some_and(|m| m.curvature[1] == 0.0 && m.curvature[2] == 0.0)
+}
+
+impl Mesh {
+    /// Over-constraint: a set of straight, axially rigid (EA rigid) segments that can carry a
+    /// self-equilibrated set of axial forces, e.g. a member clamped at both ends or two members
+    /// side by side between the same points. Such axial forces stretch nothing (the segments are
+    /// rigid) and bend nothing (they are axial), so nothing determines them and the Jacobian is
+    /// singular. Found as a nonzero null vector of the equilibrium matrix of those segments
+    /// (3 rows per free node, one column per segment); clamped nodes take any force.
+    fn check_axial_redundancy(&self, deck: &Deck) -> Result<(), FieldError> {
+        // Bars: maximal straight runs of rigid elements between their end nodes.
+        struct Bar {
+            ends: [usize; 2],
+            direction: Vector3<f64>,
+            member: usize,
+        }
+        let mut bars: Vec<Bar> = Vec::new();
+        for (m, member) in self.members.iter().enumerate() {
+            if !straight_member(deck, &member.name) {
+                continue;
+            }
+            for e in member.elements.clone() {
+                let el = &self.elements[e];
+                if !axially_rigid(&el.section) {
+                    continue;
+                }
+                let [a, b] = el.nodes;
+                let d = self.nodes[b].position - self.nodes[a].position;
+                let direction = d / d.norm();
+                // Merge with the previous bar of the same member across an interior (unnamed)
+                // node, where nothing else is attached and the two are collinear.
+                if let Some(last) = bars.last_mut() {
+                    if last.member == m
+                        && last.ends[1] == a
+                        && self.nodes[a].name.is_none()
+                        && last.direction.dot(&direction) > 1.0 - 1e-12
+                    {
+                        last.ends[1] = b;
+                        continue;
+                    }
+                }
+                bars.push(Bar {
+                    ends: [a, b],
+                    direction,
+                    member: m,
+                });
+            }
+        }
+        if bars.is_empty() {
+            return Ok(());
+        }
+        // Prune: a bar ending at a free node that no other bar reaches carries no force; repeat
+        // until nothing changes (a tree of bars prunes away entirely).
+        let clamped = |j: usize| self.nodes[j].support == Support::Clamped;
+        let mut alive = vec![true; bars.len()];
+        loop {
+            let mut degree = vec![0usize; self.nodes.len()];
+            for (b, bar) in bars.iter().enumerate() {
+                if alive[b] {
+                    degree[bar.ends[0]] += 1;
+                    degree[bar.ends[1]] += 1;
+                }
+            }
+            let mut changed = false;
+            for (b, bar) in bars.iter().enumerate() {
+                if alive[b] && bar.ends.iter().any(|&j| !clamped(j) && degree[j] == 1) {
+                    alive[b] = false;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let live: Vec<usize> = (0..bars.len()).filter(|&b| alive[b]).collect();
+        if live.is_empty() {
+            return Ok(());
+        }
+        // Too large for a dense null-space test: leave it to the solver's own singularity check.
+        const MAX_BARS: usize = 600;
+        if live.len() > MAX_BARS {
+            return Ok(());
+        }
+        let mut row_of = BTreeMap::new();
+        for &b in &live {
+            for &j in &bars[b].ends {
+                if !clamped(j) {
+                    let next = row_of.len();
+                    row_of.entry(j).or_insert(next);
+                }
+            }
+        }
+        let rows = 3 * row_of.len();
+        let cols = live.len();
+        let mut e = nalgebra::DMatrix::<f64>::zeros(rows.max(1), cols);
+        for (c, &b) in live.iter().enumerate() {
+            let bar = &bars[b];
+            for (end, sign) in [(bar.ends[0], -1.0), (bar.ends[1], 1.0)] {
+                if let Some(&r) = row_of.get(&end) {
+                    for k in 0..3 {
+                        // Force of the bar on its end node: tension pulls node b toward a.
+                        e[(3 * r + k, c)] = -sign * bar.direction[k];
+                    }
+                }
+            }
+        }
+        // A null vector of E is an eigenvector of E^T E with a zero eigenvalue (the entries of E
+        // are direction cosines, so its eigenvalues are O(1) unless zero).
+        let eig = (e.transpose() * &e).symmetric_eigen();
+        let largest = eig.eigenvalues.iter().fold(0.0f64, |m, &x| m.max(x));
+        let smallest = (0..cols).min_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+        let null = smallest
+            .filter(|&i| eig.eigenvalues[i] <= 1e-12 * largest.max(1.0))
+            .map(|i| eig.eigenvectors.column(i).into_owned());
+        let Some(null) = null else {
+            return Ok(());
+        };
+        let mut involved: Vec<&str> = Vec::new();
+        for (c, &b) in live.iter().enumerate() {
+            if null[c].abs() > 1e-6 * null.amax() {
+                let name = self.members[bars[b].member].name.as_str();
+                if !involved.contains(&name) {
+                    involved.push(name);
+                }
+            }
+        }
+        let first = involved.first().copied().unwrap_or("");
+        Err(FieldError::new(
+            format!("members.{first}"),
+            format!(
+                "the structure is over-constrained: the straight, axially rigid (EA = \"rigid\") \
+                 segments of {} can carry axial forces that balance each other and the clamped \
+                 supports (e.g. a member clamped at both ends, or two members side by side), \
+                 and no flexibility determines those forces, so the equations are singular; give \
+                 one of them a finite EA (e.g. `EA = 1e9` [N]) or release a support",
+                if involved.len() == 1 {
+                    format!("member {first}")
+                } else {
+                    format!("members {}", involved.join(", "))
+                }
+            ),
+        ))
+    }
 }
 
 /// The error for a reference to a point that `[points]` does not define.

@@ -141,6 +141,12 @@ fn apply_one(root: &mut Table, text: &str) -> Result<(), FieldError> {
             let all_tables = items.iter().all(Value::is_table);
             if index == items.len() && all_tables {
                 items.push(Value::Table(Table::new()));
+            } else if index == items.len() {
+                return Err(bad_path(format!(
+                    "index {index} is out of range: `{walked}` has {} entries, and it is not an \
+                     array of tables that a new entry could be appended to",
+                    items.len()
+                )));
             } else if index > items.len() {
                 return Err(bad_path(format!(
                     "index {index} is out of range: `{walked}` has {} entries (an index equal to \
@@ -311,6 +317,10 @@ mod tests {
             .contains("out of range"));
         assert!(err("gravity.g.x=1").message.contains("not a table"));
         assert!(err("gravity[0]=1").message.contains("not an array"));
+        // Found by tests/fuzz_deck.rs: appending to an array that is not all tables panicked.
+        let mut mixed = table("point_loads = [1.0]");
+        let e = apply(&mut mixed, &["point_loads[1].force=1".to_string()]).unwrap_err();
+        assert!(e.message.contains("out of range"), "{}", e.message);
         t.clear();
     }
 }

@@ -189,7 +189,8 @@ pub struct SectionInput {
     /// Product of inertia per length about the mass centre [kg m] (default 0).
     #[serde(default)]
     pub i23: f64,
-    /// Mass-centre offset from the reference axis (xi2 toward b2, xi3 toward b3) [m] (default 0).
+    /// Mass-centre offset from the reference axis [m] (default 0): xi2 positive toward b2 (toward
+    /// the leading edge of a lifting surface), xi3 positive toward b3.
     #[serde(default)]
     pub cg: [f64; 2],
 }

@@ -4,6 +4,8 @@
 use nalgebra::Matrix6;
 
 use super::schema::{Rigidity, SectionInput};
+use super::validate::limits::{MAX_FLEXIBILITY, MU_RANGE, STIFFNESS_RANGE};
+use super::validate::magnitude;
 use super::FieldError;
 use crate::section::{Inertia, Section, SectionError, Stiffness};
 
@@ -32,6 +34,28 @@ pub(crate) fn build(prefix: &str, s: &SectionInput) -> Result<Section, FieldErro
     let mass = inertia
         .mass_matrix()
         .map_err(|e| section_error(prefix, None, e))?;
+    magnitude(&field("mu"), s.mu, MU_RANGE, "kg/m")?;
+    // The shorthand stiffnesses: positive (checked with their own message when the section is
+    // built) and within the plausible range, so that their reciprocals stay finite.
+    for (key, v) in [
+        ("EA", s.ea.and_then(Rigidity::value)),
+        ("GA2", s.ga2.and_then(Rigidity::value)),
+        ("GA3", s.ga3.and_then(Rigidity::value)),
+        ("GJ", s.gj),
+        ("EI2", s.ei2),
+        ("EI3", s.ei3),
+    ] {
+        if let Some(v) = v {
+            if v.is_finite() && v > 0.0 {
+                let unit = if key.starts_with('E') && key != "EA" || key == "GJ" {
+                    "N m^2"
+                } else {
+                    "N"
+                };
+                magnitude(&field(key), v, STIFFNESS_RANGE, unit)?;
+            }
+        }
+    }
 
     let given: Vec<&str> = SHORTHAND_KEYS
         .iter()
@@ -74,7 +98,9 @@ pub(crate) fn build(prefix: &str, s: &SectionInput) -> Result<Section, FieldErro
             } else {
                 Section::from_compliance(matrix, mass)
             };
-            section.map_err(|e| section_error(prefix, Some(key), e))
+            let section = section.map_err(|e| section_error(prefix, Some(key), e))?;
+            flexibility_bounded(&field(key), &section)?;
+            Ok(section)
         }
         (None, None) => {
             let required = |v: Option<f64>, key: &str| {
@@ -99,6 +125,30 @@ pub(crate) fn build(prefix: &str, s: &SectionInput) -> Result<Section, FieldErro
                 .map_err(|e| section_error(prefix, None, e))
         }
     }
+}
+
+/// Every flexibility entry finite and at most [`MAX_FLEXIBILITY`] (a stiffness matrix with a
+/// tiny eigenvalue has a huge inverse).
+fn flexibility_bounded(field: &str, section: &Section) -> Result<(), FieldError> {
+    let worst = section.compliance.iter().fold(0.0f64, |m, x| {
+        if x.is_finite() {
+            m.max(x.abs())
+        } else {
+            f64::INFINITY
+        }
+    });
+    if worst > MAX_FLEXIBILITY {
+        return Err(FieldError::new(
+            field,
+            format!(
+                "the flexibility matrix (the inverse of the stiffness) has an entry of {worst:e}, \
+                 beyond the limit of {MAX_FLEXIBILITY:e}: a stiffness below {:e} in some \
+                 direction is most likely a unit or typing error",
+                1.0 / MAX_FLEXIBILITY
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A 6x6 matrix from nested arrays, checking the shape and that all entries are finite.

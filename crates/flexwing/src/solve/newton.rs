@@ -169,16 +169,31 @@ impl SparseStructure {
 
     /// Numeric LU of the matrix with these values (in pattern order; duplicates are summed).
     pub fn factor<T: ComplexField>(&self, values: &[T]) -> Result<Factorization<T>, SolveError> {
+        let mut f = Factorization {
+            symbolic: self.lu.clone(),
+            numeric: lu::NumericLu::new(),
+        };
+        self.refactor(values, &mut f)?;
+        Ok(f)
+    }
+
+    /// Factor new values into an existing factorisation of this structure, reusing its storage
+    /// (Newton's iterations: no allocation of the factors per iteration).
+    pub fn refactor<T: ComplexField>(
+        &self,
+        values: &[T],
+        f: &mut Factorization<T>,
+    ) -> Result<(), SolveError> {
         let m = self.matrix(values)?;
         let par = Par::Seq;
-        let mut numeric = lu::NumericLu::new();
         let mut mem = MemBuffer::new(
             self.lu
                 .factorize_numeric_lu_scratch::<T>(par, Default::default()),
         );
+        f.symbolic = self.lu.clone();
         self.lu
             .factorize_numeric_lu(
-                &mut numeric,
+                &mut f.numeric,
                 m.as_ref(),
                 par,
                 MemStack::new(&mut mem),
@@ -187,10 +202,7 @@ impl SparseStructure {
             .map_err(|e| SolveError::SingularJacobian {
                 detail: format!("numeric LU failed: {e:?}"),
             })?;
-        Ok(Factorization {
-            symbolic: self.lu.clone(),
-            numeric,
-        })
+        Ok(())
     }
 }
 
@@ -244,6 +256,7 @@ pub fn solve<P: Problem>(
     let mut r_trial = vec![0.0; n];
     let mut vals = Vec::with_capacity(problem.pattern().len());
     let mut dx = faer::Mat::<f64>::zeros(n, 1);
+    let mut lu_store: Option<Factorization> = None;
     problem.retract(x);
     problem.residual(x, &mut r);
     let mut norm = max_norm(&r);
@@ -262,7 +275,13 @@ pub fn solve<P: Problem>(
             });
         }
         problem.jacobian(x, &mut vals);
-        let lu = structure.factor(&vals)?;
+        let lu = match lu_store.as_mut() {
+            Some(f) => {
+                structure.refactor(&vals, f)?;
+                f
+            }
+            None => lu_store.insert(structure.factor(&vals)?),
+        };
         for i in 0..n {
             dx[(i, 0)] = -r[i];
         }

@@ -172,17 +172,30 @@ struct StepProblem<'a> {
     /// Union pattern: A's entries, then B's.
     pattern: &'a [(usize, usize)],
     n_a: usize,
+    /// Scratch: state, rates and the two Jacobians' values, reused by every Newton iteration.
+    scratch: std::cell::RefCell<StepScratch>,
+}
+
+/// Buffers of a step's Newton iterations (no allocation per residual or Jacobian).
+#[derive(Default)]
+struct StepScratch {
+    x: Vec<f64>,
+    xdot: Vec<f64>,
+    a: Vec<f64>,
+    b: Vec<f64>,
 }
 
 impl StepProblem<'_> {
-    fn state_and_rates(&self, y: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let x = (0..y.len())
-            .map(|i| self.ax[i] * y[i] + self.bx[i])
-            .collect();
-        let xdot = (0..y.len())
-            .map(|i| self.cx[i] * y[i] + self.dx[i])
-            .collect();
-        (x, xdot)
+    /// The state and rates at which the residual is enforced, into the scratch buffers.
+    fn state_and_rates(&self, y: &[f64], scratch: &mut StepScratch) {
+        scratch.x.clear();
+        scratch
+            .x
+            .extend((0..y.len()).map(|i| self.ax[i] * y[i] + self.bx[i]));
+        scratch.xdot.clear();
+        scratch
+            .xdot
+            .extend((0..y.len()).map(|i| self.cx[i] * y[i] + self.dx[i]));
     }
 }
 
@@ -197,23 +210,25 @@ impl Problem for StepProblem<'_> {
         self.pattern
     }
     fn residual(&self, y: &[f64], r: &mut [f64]) {
-        let (x, xdot) = self.state_and_rates(y);
-        self.system.residual(&x, &xdot, &self.inputs, r);
+        let mut sc = self.scratch.borrow_mut();
+        self.state_and_rates(y, &mut sc);
+        self.system.residual(&sc.x, &sc.xdot, &self.inputs, r);
     }
     fn jacobian(&self, y: &[f64], values: &mut Vec<f64>) {
         // dR/dy = A diag(ax) + B diag(cx), column by column.
-        let (x, xdot) = self.state_and_rates(y);
-        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let mut guard = self.scratch.borrow_mut();
+        let sc = &mut *guard;
+        self.state_and_rates(y, sc);
         self.system
-            .jacobians(&x, &xdot, &self.inputs, &mut a, &mut b);
+            .jacobians(&sc.x, &sc.xdot, &self.inputs, &mut sc.a, &mut sc.b);
         values.clear();
         values.extend(
-            a.iter()
+            sc.a.iter()
                 .zip(&self.pattern[..self.n_a])
                 .map(|(v, &(_, c))| self.ax[c] * v),
         );
         values.extend(
-            b.iter()
+            sc.b.iter()
                 .zip(&self.pattern[self.n_a..])
                 .map(|(v, &(_, c))| self.cx[c] * v),
         );
@@ -350,6 +365,7 @@ impl Transient {
             },
             n_a: self.system.pattern_a().len(),
             pattern: &self.pattern,
+            scratch: Default::default(),
         };
         let mut y: Vec<f64> = match previous {
             Some(p) => state
