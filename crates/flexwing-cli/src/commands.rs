@@ -449,6 +449,9 @@ pub fn run_static(args: &StaticArgs) -> Result<()> {
         text.push_str(&format!("wrote {}\n", dir.display()));
         emit(&text)?;
     }
+    if let Some(i) = &sol.instability {
+        bail!("{i}");
+    }
     Ok(())
 }
 
@@ -509,11 +512,16 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
             }
         )
     })?;
+    // Statically unstable roots (real s > 0) are not oscillatory modes: list them first,
+    // never drop them.
+    let unstable = modes::unstable_real_roots_at(&l.system, l.system.operating_point(), &x)
+        .context("the search for unstable real roots failed")?;
+    let ms: Vec<Mode> = unstable.iter().cloned().chain(ms).collect();
     let dir = out_dir(&args.deck.out, "modes")?;
     write_modes(&dir, &l, &ms)?;
     table::commit_outputs()?;
     if args.deck.json {
-        let out = json!({"deck": l.deck.file_name(), "about": state, "unknowns": l.system.len(), "modes": ModeReport::list(&ms), "output_folder": dir.display().to_string()});
+        let out = json!({"deck": l.deck.file_name(), "about": state, "unknowns": l.system.len(), "unstable_roots": unstable.len(), "modes": ModeReport::list(&ms), "output_folder": dir.display().to_string()});
         emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
         let mut text = format!(
@@ -525,14 +533,29 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
             .iter()
             .enumerate()
             .map(|(k, m)| {
+                let kind = modes::describe_participation(&m.participation);
                 vec![
                     (k + 1).to_string(),
                     format!("{:.4}", m.frequency),
                     format!("{:.4}", m.frequency / (2.0 * std::f64::consts::PI)),
-                    modes::describe_participation(&m.participation),
+                    if k < unstable.len() {
+                        format!(
+                            "UNSTABLE real root s = {:.4e} 1/s ({kind})",
+                            m.eigenvalue.re
+                        )
+                    } else {
+                        kind
+                    },
                 ]
             })
             .collect();
+        if !unstable.is_empty() {
+            text.push_str(&format!(
+                "{} statically UNSTABLE root(s): the state is not a stable equilibrium (buckling \
+                 or divergence)\n",
+                unstable.len()
+            ));
+        }
         text.push_str(&table::markdown_table(
             &["mode", "omega [rad/s]", "f [Hz]", "kind"],
             &rows,

@@ -8,13 +8,14 @@ use flexwing::report::StabilityReport;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
-use crate::commands::{load_with, out_dir};
+use crate::commands::{emit, load_with, out_dir};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::FlutterArgs;
 
 /// Parse FROM:TO:STEP into a list of speeds.
 pub fn parse_speeds(spec: &str) -> Result<Vec<f64>> {
+    crate::commands::check_sweep(spec)?;
     let parts: Vec<&str> = spec.split(':').collect();
     let [from, to, step] = parts.as_slice() else {
         bail!("--speeds: expected FROM:TO:STEP, got `{spec}`");
@@ -99,27 +100,32 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     for w in &r.warnings {
         eprintln!("warning: {w}");
     }
+    crate::table::commit_outputs()?;
     if args.deck.json {
-        println!("{}", serde_json::to_string_pretty(&result_json(&r, &dir))?);
+        emit(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&result_json(&r, &dir))?
+        ))?;
     } else {
-        println!(
-            "{} ({}), {} analysis",
+        let mut text = format!(
+            "{} ({}), {} analysis\n",
             l.model.title,
             l.deck.file_name(),
             if args.linear { "linear" } else { "nonlinear" }
         );
         if !r.failures.is_empty() {
-            println!(
-                "{} of {} speeds FAILED (listed on stderr)",
+            text.push_str(&format!(
+                "{} of {} speeds FAILED (listed on stderr)\n",
                 r.failures.len(),
                 r.failures.len() + r.points.len()
-            );
+            ));
         }
-        print!("{}", crossing_table(&r));
+        text.push_str(&crossing_table(&r));
         if let Some(a) = r.range_advice() {
-            println!("{a}");
+            text.push_str(&format!("{a}\n"));
         }
-        println!("wrote {}", dir.display());
+        text.push_str(&format!("wrote {}\n", dir.display()));
+        emit(&text)?;
     }
     if let Some(why) = r.unresolved() {
         bail!("the stability answer is unknown: {why}");
@@ -130,7 +136,7 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
 /// JSON of a sweep: the library's [`StabilityReport`] and the output folder.
 pub fn result_json(r: &StabilityResult, dir: &Path) -> serde_json::Value {
     let mut v = serde_json::to_value(StabilityReport::from(r)).expect("a report serialises");
-    v["output_folder"] = json!(dir);
+    v["output_folder"] = json!(dir.display().to_string());
     v
 }
 

@@ -127,10 +127,12 @@ pub struct SimulateArgs {
     /// Largest element-centre displacement of the initial perturbation [m].
     #[arg(long, default_value_t = 0.01)]
     pub amplitude: f64,
-    /// Step formula: `midpoint` (theory §8: second order, no numerical damping), `bdf2` (second
-    /// order, damps only the highest frequencies; robust on deformed models with rigid EA), or
-    /// `theta=T` with T in [0.5, 1].
-    #[arg(long, default_value = "midpoint")]
+    /// Step formula: `bdf2` (default: second order, damps only the frequencies the step does
+    /// not resolve; robust on deformed models with rigid EA), `midpoint` (theory §8: second
+    /// order, no numerical damping, can grow spuriously), or `theta=T` with T in [0.5, 1].
+    /// Every march stops with an error if a free motion grows faster than its linearised roots
+    /// allow.
+    #[arg(long, default_value = "bdf2")]
     pub scheme: String,
 }
 

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use flexwing::modes;
-use flexwing::transient::{release_along, Scheme, Transient, TransientParams};
+use flexwing::transient::{largest_growth_rate, release_along, Scheme, Transient, TransientParams};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
@@ -131,6 +131,10 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         scheme,
     };
     let march = Transient::new(&l.system)?;
+    // The growth a free motion about the steady state may have: anything faster is numerical
+    // and stops the march (transient::run_checked).
+    let rate = largest_growth_rate(&l.system, l.system.operating_point(), &x0, args.mode.max(6))
+        .context("the roots about the steady state (for the spurious-growth check) failed")?;
     let bar = if args.deck.json {
         ProgressBar::with_draw_target(Some(args.steps as u64), ProgressDrawTarget::hidden())
     } else {
@@ -152,7 +156,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let mut peaks: Vec<f64> = Vec::new();
     let mut write_error: Option<anyhow::Error> = None;
     let e0 = l.system.element_state(&x0, watch);
-    let report = march.run(&start, &params, &mut |t, x| {
+    let report = march.run_checked(&start, &x0, rate, &params, &mut |t, x| {
         let e = l.system.element_state(x, watch);
         let du = e.u - e0.u;
         let dth = e.theta - e0.theta;
@@ -228,6 +232,14 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         ))?;
     }
     if let Some((k, e)) = &report.failure {
+        if let flexwing::SolveError::SpuriousGrowth { .. } = e {
+            bail!(
+                "the march was stopped at step {k} (t = {:.4} s): {e}; the history up to it is \
+                 in {}",
+                *k as f64 * args.dt,
+                dir.join("history.csv").display()
+            );
+        }
         let hint = if scheme == Scheme::Theta(0.5) {
             " (if the motion grew without a physical reason: on a deformed model with rigid EA \
              the pure midpoint rule can be unstable; try --scheme bdf2 or a finite EA, e.g. \

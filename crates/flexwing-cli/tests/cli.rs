@@ -163,3 +163,67 @@ fn simulate_writes_a_decaying_history_and_rejects_a_bad_step() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("dt must be positive"), "{err}");
 }
+
+#[test]
+fn a_buckled_column_is_reported_unstable_with_its_euler_load() {
+    // The shipped wing as a cantilever column: 300 N along -a1 at the tip, above the Euler load
+    // pi^2 EI2 / (4 L^2) = pi^2 2e4 / (4 16^2) = 192.8 N (Timoshenko & Gere §2.1).
+    let dir = temp_dir("buckled");
+    let deck = wing_with_tip_load(&dir, "[-300.0, 0.0, 0.0]", false);
+    let out = flexwing(&["static", &deck, "--json", "--out", "s"], &dir);
+    assert!(
+        !out.status.success(),
+        "an unstable equilibrium must not exit 0"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let why = v["instability"].as_str().expect("instability reported");
+    assert!(why.contains("UNSTABLE"), "{why}");
+    // "near load factor 0.645": 0.645 * 300 N = 193.5 N, within 0.5 % of the Euler load.
+    let lf: f64 = why
+        .split("load factor ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .expect("a load factor in the message");
+    let p_cr = std::f64::consts::PI.powi(2) * 2e4 / (4.0 * 16.0 * 16.0);
+    assert!((lf * 300.0 - p_cr).abs() / p_cr < 5e-3, "{lf}");
+    // modes about the deformed state list the unstable root first instead of dropping it.
+    let m = flexwing_json(
+        &[
+            "modes",
+            &deck,
+            "--deformed",
+            "--count",
+            "3",
+            "--json",
+            "--out",
+            "m",
+        ],
+        &dir,
+    );
+    assert_eq!(m["unstable_roots"], 1);
+    assert!(m["modes"][0]["eigenvalue"][0].as_f64().unwrap() > 0.0);
+    // A real root: its imaginary part is round-off.
+    assert!(m["modes"][0]["frequency_rad_s"].as_f64().unwrap().abs() < 1e-9);
+}
+
+#[test]
+fn a_sweep_whose_speeds_all_fail_exits_non_zero() {
+    // Issue 8: `--speeds 20:100020:10000` used to print "no flutter or divergence" and exit 0.
+    let dir = temp_dir("failed-sweep");
+    let out = flexwing(
+        &[
+            "flutter",
+            "--linear",
+            "--speeds",
+            "20:100020:10000",
+            "--out",
+            "f",
+        ],
+        &dir,
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("the stability answer is unknown"), "{err}");
+    assert!(String::from_utf8_lossy(&out.stdout).contains("speeds FAILED"));
+}

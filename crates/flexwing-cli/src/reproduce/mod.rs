@@ -91,18 +91,13 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
     let (f2, tip_curves) = fig2(&dir, &mut report)?;
     let (f8, upward) = tip_load_flutter(&dir, &mut report)?;
     let f6 = fig6(&dir, &mut report, &tip_curves, &upward)?;
-    std::fs::write(dir.join("REPORT.md"), &report)
-        .with_context(|| format!("cannot write {}", dir.join("REPORT.md").display()))?;
+    table::write_text(&dir.join("REPORT.md"), &report)?;
+    table::commit_outputs()?;
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(
-                &json!({"table2": t2, "fig4": f4, "table3": t3, "fig7": f7, "fig2": f2, "fig8_fig9": f8, "fig6": f6, "output_folder": dir})
-            )?
-        );
+        let out = json!({"table2": t2, "fig4": f4, "table3": t3, "fig7": f7, "fig2": f2, "fig8_fig9": f8, "fig6": f6, "output_folder": dir.display().to_string()});
+        crate::commands::emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
-        print!("{report}");
-        println!("wrote {}", dir.display());
+        crate::commands::emit(&format!("{report}wrote {}\n", dir.display()))?;
     }
     Ok(())
 }

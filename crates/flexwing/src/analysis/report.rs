@@ -82,6 +82,8 @@ pub struct StaticReport {
     pub points: Vec<KeyPoint>,
     /// Every clamped node.
     pub reactions: Vec<Reaction>,
+    /// Set if the equilibrium is statically unstable (buckled, diverged): what and where.
+    pub instability: Option<String>,
 }
 
 impl StaticReport {
@@ -123,6 +125,7 @@ impl StaticReport {
             load_path: solution.load_path.clone(),
             points,
             reactions,
+            instability: solution.instability.as_ref().map(|i| i.to_string()),
         }
     }
 }
