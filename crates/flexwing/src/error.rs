@@ -21,7 +21,11 @@ pub enum SolveError {
         load_factor: f64,
     },
     /// The Jacobian could not be factorised.
-    #[error("the Jacobian is singular ({detail}); the structure may be unconstrained or at a limit point")]
+    #[error(
+        "the Jacobian is singular ({detail}); the structure may be unconstrained (a mechanism), \
+         over-constrained (e.g. clamped at both ends with rigid EA, or parallel rigid members), or \
+         at a limit point of its load path"
+    )]
     SingularJacobian {
         /// What failed (factorisation message or the first unknown with a non-finite step).
         detail: String,

@@ -337,6 +337,20 @@ fn sweep_input_errors_and_coarse_grids() {
         sweep(&model, &SystemOptions::default(), &bad),
         Err(flexwing::SolveError::BadInput(_))
     ));
+    // Speeds below the 0.01 m/s resolution (the 1e-20:2e-20 hung) and speeds out of
+    // order are input errors too.
+    for speeds in [vec![1e-20, 2e-20], vec![20.0, 10.0]] {
+        let p = StabilityParams {
+            speeds,
+            modes: 3,
+            linear: true,
+            ..Default::default()
+        };
+        assert!(matches!(
+            sweep(&model, &SystemOptions::default(), &p),
+            Err(flexwing::SolveError::BadInput(_))
+        ));
+    }
     let none = StabilityParams {
         speeds: vec![10.0],
         modes: 0,

@@ -329,6 +329,16 @@ fn bad_time_steps_are_errors() {
         let r = march.run(&x0, &params, &mut |_, _| {});
         assert!(matches!(r, Err(SolveError::BadInput(_))), "{r:?}");
     }
+    // A release amplitude beyond the structure's size (the issue's 1e300 ended in "load factor
+    // NaN") is refused.
+    let vector = vec![Complex64::new(1.0, 0.0); system.len()];
+    for amplitude in [1e300, 17.0, 0.0, -1.0] {
+        let r = flexwing::transient::release_along(&system, &x0, &vector, amplitude);
+        assert!(
+            matches!(r, Err(SolveError::BadInput(_))),
+            "{amplitude}: {r:?}"
+        );
+    }
     let short = vec![0.0; 3];
     let r = march.run(&short, &TransientParams::default(), &mut |_, _| {});
     assert!(matches!(r, Err(SolveError::BadInput(_))), "{r:?}");

@@ -634,3 +634,24 @@ mod buckling {
         assert_eq!(inst.mode.kind, flexwing::modes::ModeKind::Flatwise);
     }
 }
+
+#[test]
+fn a_one_element_wing_gives_the_modes_it_has() {
+    // Issue 8: the eigen solve asked a margin of 2 count + 6 roots, more than a 1-element wing
+    // has finite ones, and rejected its own results. Three modes exist; the first flatwise one
+    // is the Euler-Bernoulli 1.8751^2 sqrt(EI/(mu L^4)) = 2.2466 rad/s (theory.md §11.1) within
+    // the 1-element discretisation error (measured 2.2097, -1.6 %).
+    let m = hale_wing(1);
+    let sys = System::with_options(&m, &CORRECTED).unwrap();
+    let ms = flexwing::modes::modes(&sys, &sys.initial_state(), 3).unwrap();
+    assert_eq!(ms.len(), 3);
+    assert!(
+        (ms[0].frequency - 2.2466).abs() / 2.2466 < 0.02,
+        "{}",
+        ms[0].frequency
+    );
+    assert!(ms.windows(2).all(|w| w[0].frequency <= w[1].frequency));
+    // Asking for more than the model has is an error that says how many it has.
+    let e = flexwing::modes::modes(&sys, &sys.initial_state(), 40).unwrap_err();
+    assert!(e.to_string().contains("at most"), "{e}");
+}

@@ -324,6 +324,9 @@ fn continue_mode(
         .ok_or_else(|| SolveError::Eigen(format!("no eigenvalue near {guess}")))
 }
 
+/// The lowest speed a sweep accepts [m/s] (and the default resolution of its crossings).
+pub const MIN_SWEEP_SPEED: f64 = 0.01;
+
 /// MAC between successive eigenvectors of a root above which its tracking is trusted; below it
 /// the sweep refines the speed step (and, at the smallest step, says so in a warning).
 pub const MAC_CONFIDENT: f64 = 0.8;
@@ -471,9 +474,19 @@ pub fn sweep_with_progress(
     params: &StabilityParams,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<StabilityResult, SolveError> {
-    if params.speeds.iter().any(|u| !u.is_finite() || *u <= 0.0) {
+    if params
+        .speeds
+        .iter()
+        .any(|u| !u.is_finite() || *u < MIN_SWEEP_SPEED)
+    {
+        return Err(SolveError::BadInput(format!(
+            "every sweep speed must be finite and at least {MIN_SWEEP_SPEED} m/s (the airloads \
+             need V2 > 0, and the crossings are refined to {MIN_SWEEP_SPEED} m/s)"
+        )));
+    }
+    if params.speeds.windows(2).any(|w| w[1] <= w[0]) {
         return Err(SolveError::BadInput(
-            "every sweep speed must be finite and positive (the airloads need V2 > 0)".into(),
+            "the sweep speeds must increase".into(),
         ));
     }
     if params.modes == 0 {

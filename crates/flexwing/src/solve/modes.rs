@@ -86,10 +86,33 @@ pub fn modes_at(
     count: usize,
 ) -> Result<Vec<Mode>, SolveError> {
     let pencil = Pencil::at_steady_state(system, x, inputs)?;
-    let most = system.len().saturating_sub(2);
+    // The finite eigenvalues are at most the differential unknowns (the rank of B).
+    let differential = crate::transient::differential_unknowns(system)
+        .iter()
+        .filter(|&&d| d)
+        .count();
+    let most = system.len().saturating_sub(2).min(differential);
+    if 2 * count > most {
+        return Err(SolveError::Eigen(format!(
+            "{count} modes asked for, but the model has at most {} (it has {differential} \
+             differential unknowns): refine the mesh or ask for fewer",
+            most / 2
+        )));
+    }
     let mut wanted = (2 * count + 6).min(most);
+    let mut shrunk = false;
     loop {
-        let pairs = eigen_near(&pencil, Complex64::new(0.0, 0.0), wanted)?;
+        let pairs = match eigen_near(&pencil, Complex64::new(0.0, 0.0), wanted) {
+            Ok(p) => p,
+            // A small model has fewer finite roots than the margin asks for (rigid EA and GA
+            // make some infinite): ask once for just the pairs needed.
+            Err(_) if wanted > 2 * count && !shrunk => {
+                shrunk = true;
+                wanted = 2 * count;
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let mut out: Vec<Mode> = pairs
             .into_iter()
             .filter(|p| p.value.im > 1e-8 * p.value.norm().max(1e-12))

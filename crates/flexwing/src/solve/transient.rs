@@ -148,6 +148,15 @@ pub fn release_along(
             "the perturbation moves no element centre (or the amplitude is not finite)".into(),
         ));
     }
+    let size: f64 = (0..system.n_elements())
+        .map(|e| system.element_length(e))
+        .sum();
+    if !(amplitude > 0.0 && amplitude <= size) {
+        return Err(SolveError::BadInput(format!(
+            "the release amplitude must be positive and at most the length of the structure \
+             ({size} m), got {amplitude} m: it is a perturbation along a mode"
+        )));
+    }
     let scale = amplitude / largest;
     let diff = differential_unknowns(system);
     Ok(x0

@@ -792,6 +792,11 @@ impl System {
         &self.node_positions
     }
 
+    /// Length ΔL of element `e` [m].
+    pub fn element_length(&self, e: usize) -> f64 {
+        self.elements[e].length
+    }
+
     /// Undeformed frame C^ab of element `e`.
     pub fn element_frame(&self, e: usize) -> nalgebra::Matrix3<f64> {
         self.elements[e].c_ab
