@@ -421,6 +421,7 @@ pub fn run_static(args: &StaticArgs) -> Result<()> {
         let mut out = serde_json::to_value(StaticReport::new(&l.model, &l.system, &sol))?;
         out["deck"] = json!(l.deck.file_name());
         out["output_folder"] = json!(dir.display().to_string());
+        out["sections"] = serde_json::to_value(l.deck.section_summaries()?)?;
         emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
         let mut text = format!("{} ({})\n", l.model.title, l.deck.file_name());

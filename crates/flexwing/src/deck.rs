@@ -38,10 +38,12 @@ use crate::model::Model;
 
 pub use validate::limits;
 
+pub use sections::{SectionInertias, SectionStiffness, SectionSummary};
+
 pub use schema::{
     AeroSettings, Deck, DistributedLoadInput, FlightSettings, FrameInput, GravityInput,
-    LumpedInertia, LumpedMassInput, MemberInput, PointLoadInput, Rigidity, SectionInput,
-    SolverSettings, SupportKind,
+    InertiaAxis, LumpedInertia, LumpedMassInput, MemberInput, PointLoadInput, Rigidity,
+    SectionInput, SolverSettings, SupportKind,
 };
 
 /// The shipped deck of the Patil, Hodges & Cesnik (2001) HALE wing (`models/patil-wing.toml`).
@@ -226,6 +228,22 @@ impl Deck {
     /// Airfoil data of member `name` from `[members.NAME.aero]`, if given.
     pub fn member_aero(&self, name: &str) -> Option<&AeroSettings> {
         self.members.get(name).and_then(|m| m.aero.as_ref())
+    }
+
+    /// The derived section values of every member (mass per length, c.g. offset, inertias about
+    /// the mass centre and the reference axis, stiffness), in member-name order, after the
+    /// conversions of `cg_chord` and `inertia_about`.
+    pub fn section_summaries(&self) -> Result<Vec<SectionSummary>, DeckError> {
+        self.members
+            .iter()
+            .map(|(name, member)| {
+                let prefix = format!("members.{name}.section");
+                let inertia = sections::inertia(&prefix, &member.section, member.aero.as_ref())?;
+                let section = sections::build(&prefix, &member.section, &inertia)?;
+                Ok(sections::summary(name, &member.section, &inertia, &section))
+            })
+            .collect::<Result<_, FieldError>>()
+            .map_err(|e| e.in_file(&self.file_name))
     }
 
     /// File name the deck was parsed under (used in error messages).

@@ -289,7 +289,8 @@ mod elastica {
         (k0, phi, shoot(k0, phi))
     }
 
-    fn unit_beam(n: usize) -> Model {
+    /// A unit cantilever (L = 1, GJ = EI2 = 1, EI3 = 10, rigid EA and GA) of `n` elements.
+    pub(super) fn unit_beam(n: usize) -> Model {
         let sec = Section::from_properties(
             &Stiffness {
                 ea: None,
@@ -579,7 +580,7 @@ mod buckling {
     /// compressive tip load `p` [N] along −a1.
     fn column(p: f64) -> (System, flexwing::static_solve::SteadySolution) {
         let n = 32;
-        let mut m = validation_beam(n);
+        let mut m = super::elastica::unit_beam(n);
         m.point_loads.push(PointLoad {
             node: n,
             force: Vector3::new(-p, 0.0, 0.0),
@@ -589,30 +590,6 @@ mod buckling {
         let sys = System::new(&m).unwrap();
         let sol = static_solve::solve(&sys, &SteadyParams::default(), None).unwrap();
         (sys, sol)
-    }
-
-    fn validation_beam(n: usize) -> Model {
-        let sec = Section::from_properties(
-            &Stiffness {
-                ea: None,
-                ga2: None,
-                ga3: None,
-                gj: 1.0,
-                ei2: 1.0,
-                ei3: 10.0,
-                psi: 0.0,
-            },
-            &Inertia {
-                mu: 1.0,
-                cg: [0.0, 0.0],
-                i11: 1e-2,
-                i22: 5e-3,
-                i33: 5e-3,
-                i23: 0.0,
-            },
-        )
-        .unwrap();
-        Model::cantilever(Vector3::zeros(), Vector3::x(), Vector3::y(), n, sec)
     }
 
     #[test]

@@ -244,7 +244,8 @@ impl Mesh {
         direction(&field("b2"), &member.b2)?;
         finite3(&field("curvature"), &member.curvature)?;
         bounded3(&field("curvature"), &member.curvature, MAX_CURVATURE, "1/m")?;
-        let section = sections::build(&field("section"), &member.section)?;
+        let inertia = sections::inertia(&field("section"), &member.section, member.aero.as_ref())?;
+        let section = sections::build(&field("section"), &member.section, &inertia)?;
         let airfoil = member.aero.as_ref().map(|a| crate::model::Airfoil {
             chord: a.chord,
             reference_axis: a.reference_axis,
@@ -283,7 +284,7 @@ impl Mesh {
         };
 
         let member_length: f64 = geometry.elements.iter().map(|(_, l)| l).sum();
-        section_plausible(&field("section"), member, member_length)?;
+        section_plausible(&field("section"), member, &inertia, member_length)?;
 
         let member_index = self.members.len();
         let first_element = self.elements.len();
@@ -720,8 +721,12 @@ fn lumped_inertia(
 /// offset against the member length (and the chord of a lifting member). The inertias are per
 /// unit length (kg m); a radius of gyration longer than the member means a total inertia or a
 /// unit slip, and an offset beyond the member (or the chord) a unit or sign slip.
-fn section_plausible(prefix: &str, member: &MemberInput, length: f64) -> Result<(), FieldError> {
-    let s = &member.section;
+fn section_plausible(
+    prefix: &str,
+    member: &MemberInput,
+    s: &crate::section::Inertia,
+    length: f64,
+) -> Result<(), FieldError> {
     let (lo, hi) = GYRATION_RANGE;
     for (key, i) in [("i11", s.i11), ("i22", s.i22), ("i33", s.i33)] {
         let r = (i / s.mu).sqrt();
@@ -749,9 +754,14 @@ fn section_plausible(prefix: &str, member: &MemberInput, length: f64) -> Result<
         Some(a) => (a.chord, format!("the chord {} m", a.chord)),
         None => (length, format!("the member length {length:.6} m")),
     };
+    let cg_key = if member.section.cg_chord.is_some() {
+        "cg_chord"
+    } else {
+        "cg"
+    };
     if let Some(x) = s.cg.iter().find(|x| x.abs() > limit) {
         return Err(FieldError::new(
-            child(prefix, "cg"),
+            child(prefix, cg_key),
             format!(
                 "the mass centre is {} m from the reference axis, more than {what}; {conventions}",
                 x.abs()

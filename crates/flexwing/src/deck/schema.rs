@@ -192,7 +192,25 @@ pub struct SectionInput {
     /// Mass-centre offset from the reference axis [m] (default 0): xi2 positive toward b2 (toward
     /// the leading edge of a lifting surface), xi3 positive toward b3.
     #[serde(default)]
-    pub cg: [f64; 2],
+    pub cg: Option<[f64; 2]>,
+    /// Mass centre as a chord fraction aft of the leading edge (instead of `cg`; needs the
+    /// member's `[aero]` table): cg = [(reference_axis - cg_chord) chord, 0].
+    #[serde(default)]
+    pub cg_chord: Option<f64>,
+    /// Axis the inertias i11, i22, i33, i23 are given about (default: the mass centre).
+    #[serde(default)]
+    pub inertia_about: InertiaAxis,
+}
+
+/// Deck spelling of the axis that a section's inertias are given about (`inertia_about`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InertiaAxis {
+    /// About the mass centre (the default; the solver's own convention).
+    #[default]
+    MassCentre,
+    /// About the beam reference axis; converted by the parallel-axis theorem.
+    ReferenceAxis,
 }
 
 /// `[members.NAME.aero]`: airfoil data of a lifting member (Peters airloads).

@@ -2,8 +2,9 @@
 //! translate [`SectionError`]s into errors on the deck field that caused them.
 
 use nalgebra::Matrix6;
+use serde::Serialize;
 
-use super::schema::{Rigidity, SectionInput};
+use super::schema::{AeroSettings, InertiaAxis, Rigidity, SectionInput};
 use super::validate::limits::{MAX_FLEXIBILITY, MU_RANGE, STIFFNESS_RANGE};
 use super::validate::magnitude;
 use super::FieldError;
@@ -12,18 +13,64 @@ use crate::section::{Inertia, Section, SectionError, Stiffness};
 /// Deck keys of the stiffness shorthand.
 const SHORTHAND_KEYS: [&str; 7] = ["EA", "GA2", "GA3", "GJ", "EI2", "EI3", "psi"];
 
-/// Build the section of member `member`; `prefix` is its field path (`members.NAME.section`).
-pub(crate) fn build(prefix: &str, s: &SectionInput) -> Result<Section, FieldError> {
+/// The sectional inertia of a member about its mass centre, as the solver wants it: the c.g.
+/// offset from `cg` (metres) or `cg_chord` (chord fraction, needs `aero`), and the inertias
+/// converted from the reference axis by the parallel-axis theorem when `inertia_about =
+/// "reference_axis"`. `prefix` is the section's field path (`members.NAME.section`).
+///
+/// Conversion (b-components, cg = [cg2, cg3]; see `Inertia::mass_matrix`):
+/// i11 = i11_ref - mu (cg2^2 + cg3^2), i22 = i22_ref - mu cg3^2, i33 = i33_ref - mu cg2^2,
+/// i23 = i23_ref - mu cg2 cg3.
+pub(crate) fn inertia(
+    prefix: &str,
+    s: &SectionInput,
+    aero: Option<&AeroSettings>,
+) -> Result<Inertia, FieldError> {
     let field = |k: &str| format!("{prefix}.{k}");
-    let inertia = Inertia {
-        mu: s.mu,
-        cg: s.cg,
-        i11: s.i11,
-        i22: s.i22,
-        i33: s.i33,
-        i23: s.i23,
+    let cg_words = CG_CONVENTION;
+    let cg = match (s.cg, s.cg_chord) {
+        (Some(_), Some(_)) => {
+            return Err(FieldError::new(
+                field("cg_chord"),
+                format!(
+                    "give either `cg` or `cg_chord`, not both ({cg_words}; cg_chord is the mass \
+                     centre as a chord fraction aft of the leading edge)"
+                ),
+            ))
+        }
+        (Some(cg), None) => cg,
+        (None, None) => [0.0, 0.0],
+        (None, Some(x)) => {
+            let aero_field = match prefix.strip_suffix(".section") {
+                Some(member) => format!("{member}.aero"),
+                None => "aero".to_owned(),
+            };
+            let Some(a) = aero else {
+                return Err(FieldError::new(
+                    field("cg_chord"),
+                    format!(
+                        "a chord fraction needs the chord and the reference axis: add a \
+                         `[{aero_field}]` table with `chord` and `reference_axis`, or give `cg` \
+                         in metres ({cg_words})"
+                    ),
+                ));
+            };
+            if !(x.is_finite() && (0.0..=1.0).contains(&x)) {
+                return Err(FieldError::new(
+                    field("cg_chord"),
+                    format!(
+                        "must be between 0 (leading edge) and 1 (trailing edge) (got {x}); it is \
+                         the mass centre as a chord fraction aft of the leading edge; for a mass \
+                         centre outside the chord give `cg` in metres ({cg_words})"
+                    ),
+                ));
+            }
+            // reference_axis and cg_chord are both chord fractions aft of the leading edge, and
+            // cg2 is positive toward the leading edge: cg2 = (reference_axis - cg_chord) chord.
+            [(a.reference_axis - x) * a.chord, 0.0]
+        }
     };
-    for (key, v) in [("i23", s.i23), ("cg", s.cg[0]), ("cg", s.cg[1])] {
+    for (key, v) in [("i23", s.i23), ("cg", cg[0]), ("cg", cg[1])] {
         if !v.is_finite() {
             return Err(FieldError::new(
                 field(key),
@@ -31,6 +78,60 @@ pub(crate) fn build(prefix: &str, s: &SectionInput) -> Result<Section, FieldErro
             ));
         }
     }
+    let mut inertia = Inertia {
+        mu: s.mu,
+        cg,
+        i11: s.i11,
+        i22: s.i22,
+        i33: s.i33,
+        i23: s.i23,
+    };
+    // Convert only a sensible input: a non-positive mu or inertia is reported as given by the
+    // mass-matrix checks.
+    if s.inertia_about == InertiaAxis::ReferenceAxis && s.mu.is_finite() && s.mu > 0.0 {
+        let [c2, c3] = cg;
+        let mu = s.mu;
+        for (key, given, d2, what, slot) in [
+            (
+                "i11",
+                s.i11,
+                c2 * c2 + c3 * c3,
+                "cg2^2 + cg3^2",
+                &mut inertia.i11,
+            ),
+            ("i22", s.i22, c3 * c3, "cg3^2", &mut inertia.i22),
+            ("i33", s.i33, c2 * c2, "cg2^2", &mut inertia.i33),
+        ] {
+            let converted = given - mu * d2;
+            if given.is_finite() && given > 0.0 && converted <= 0.0 {
+                return Err(FieldError::new(
+                    field(key),
+                    format!(
+                        "is given about the reference axis (inertia_about = \"reference_axis\"), \
+                         so about the mass centre it is {key} - mu ({what}) = {given} - {mu} * \
+                         {d2} = {converted} kg m, not positive: the given inertia is smaller \
+                         than mu d^2, the parallel-axis term of the c.g. offset (cg = [{c2}, \
+                         {c3}] m); check the offset and its sign, mu, and whether {key} is \
+                         really about the reference axis ({cg_words})"
+                    ),
+                ));
+            }
+            *slot = converted;
+        }
+        inertia.i23 = s.i23 - mu * c2 * c3;
+    }
+    Ok(inertia)
+}
+
+/// Build the section of member `member`; `prefix` is its field path (`members.NAME.section`),
+/// `inertia` its inertia from [`inertia`].
+pub(crate) fn build(
+    prefix: &str,
+    s: &SectionInput,
+    inertia: &Inertia,
+) -> Result<Section, FieldError> {
+    let field = |k: &str| format!("{prefix}.{k}");
+    let inertia = *inertia;
     let mass = inertia
         .mass_matrix()
         .map_err(|e| section_error(prefix, None, e))?;
@@ -210,5 +311,126 @@ fn section_error(prefix: &str, matrix: Option<&str>, e: SectionError) -> FieldEr
             (_, Some(key)) => FieldError::new(field(key), e.to_string()),
             (_, None) => FieldError::new(prefix, e.to_string()),
         },
+    }
+}
+
+/// Inertias of a section per unit length [kg m], b-components.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SectionInertias {
+    /// Torsional inertia (about b1).
+    pub i11: f64,
+    /// Flatwise rotary inertia (about b2).
+    pub i22: f64,
+    /// Edgewise rotary inertia (about b3).
+    pub i33: f64,
+    /// Product of inertia in the b2-b3 plane (enters the inertia matrix as -i23).
+    pub i23: f64,
+}
+
+/// Stiffness of a section as the deck gave it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SectionStiffness {
+    /// The shorthand; `None` for EA, GA2, GA3 means rigid.
+    Shorthand {
+        /// Axial stiffness EA [N] (`None`: rigid).
+        #[serde(rename = "EA")]
+        ea: Option<f64>,
+        /// Shear stiffness GA2 [N] (`None`: rigid).
+        #[serde(rename = "GA2")]
+        ga2: Option<f64>,
+        /// Shear stiffness GA3 [N] (`None`: rigid).
+        #[serde(rename = "GA3")]
+        ga3: Option<f64>,
+        /// Torsional stiffness GJ [N m^2].
+        #[serde(rename = "GJ")]
+        gj: f64,
+        /// Flatwise bending stiffness EI2 [N m^2].
+        #[serde(rename = "EI2")]
+        ei2: f64,
+        /// Edgewise bending stiffness EI3 [N m^2].
+        #[serde(rename = "EI3")]
+        ei3: f64,
+        /// Torsion/edgewise coupling on the flexibility.
+        psi: f64,
+    },
+    /// A full 6x6 stiffness matrix K (rows).
+    Stiffness(Vec<Vec<f64>>),
+    /// A full 6x6 flexibility matrix S (rows).
+    Compliance(Vec<Vec<f64>>),
+}
+
+/// The derived values of one member's section, as the solver uses them (`static --json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SectionSummary {
+    /// Member name.
+    pub member: String,
+    /// Mass per unit length mu [kg/m].
+    pub mu: f64,
+    /// Mass-centre offset from the reference axis [m], b-components [cg2, cg3].
+    pub cg: [f64; 2],
+    /// The sign convention of `cg`, in words.
+    pub cg_convention: &'static str,
+    /// Inertias about the mass centre (what the mass matrix is built from).
+    pub inertia_about_mass_centre: SectionInertias,
+    /// Inertias about the reference axis (parallel-axis theorem).
+    pub inertia_about_reference_axis: SectionInertias,
+    /// The stiffness used.
+    pub stiffness: SectionStiffness,
+    /// The 6x6 flexibility matrix S used by the solver (rows; 0 = rigid direction).
+    pub compliance: Vec<Vec<f64>>,
+}
+
+/// Words for the sign convention of `cg`.
+pub(crate) const CG_CONVENTION: &str = "cg = [cg2, cg3] is the offset of the mass centre from \
+     the beam reference axis in metres; cg2 positive toward b2 (toward the leading edge of a \
+     lifting surface), cg3 positive toward b3";
+
+/// The summary of member `name`'s section; `inertia` and `section` as built by the mesh.
+pub(crate) fn summary(
+    name: &str,
+    s: &SectionInput,
+    inertia: &Inertia,
+    section: &Section,
+) -> SectionSummary {
+    let [c2, c3] = inertia.cg;
+    let mu = inertia.mu;
+    let rows = |m: &Matrix6<f64>| -> Vec<Vec<f64>> {
+        (0..6)
+            .map(|i| (0..6).map(|j| m[(i, j)]).collect())
+            .collect()
+    };
+    let stiffness = match (&s.stiffness, &s.compliance) {
+        (Some(k), _) => SectionStiffness::Stiffness(k.clone()),
+        (None, Some(c)) => SectionStiffness::Compliance(c.clone()),
+        (None, None) => SectionStiffness::Shorthand {
+            ea: s.ea.and_then(Rigidity::value),
+            ga2: s.ga2.and_then(Rigidity::value),
+            ga3: s.ga3.and_then(Rigidity::value),
+            gj: s.gj.unwrap_or(f64::NAN),
+            ei2: s.ei2.unwrap_or(f64::NAN),
+            ei3: s.ei3.unwrap_or(f64::NAN),
+            psi: s.psi.unwrap_or(0.0),
+        },
+    };
+    SectionSummary {
+        member: name.to_owned(),
+        mu,
+        cg: inertia.cg,
+        cg_convention: CG_CONVENTION,
+        inertia_about_mass_centre: SectionInertias {
+            i11: inertia.i11,
+            i22: inertia.i22,
+            i33: inertia.i33,
+            i23: inertia.i23,
+        },
+        inertia_about_reference_axis: SectionInertias {
+            i11: inertia.i11 + mu * (c2 * c2 + c3 * c3),
+            i22: inertia.i22 + mu * c3 * c3,
+            i33: inertia.i33 + mu * c2 * c2,
+            i23: inertia.i23 + mu * c2 * c3,
+        },
+        stiffness,
+        compliance: rows(&section.compliance),
     }
 }
