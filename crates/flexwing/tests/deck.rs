@@ -405,7 +405,7 @@ fn curved_member_with_a_wrong_end_point_prints_the_computed_end() {
 }
 
 #[test]
-fn curved_member_needs_tangent_length_and_two_points() {
+fn curved_member_needs_tangent_and_two_points_and_may_omit_its_length() {
     let text = quarter_circle("[4.0, 4.0, 0.0]");
     expect_error(
         parse(&text.replace("tangent = [1.0, 0.0, 0.0]\n", "")),
@@ -417,7 +417,18 @@ fn curved_member_needs_tangent_length_and_two_points() {
         .filter(|l| !l.starts_with("length"))
         .collect::<Vec<_>>()
         .join("\n");
-    expect_error(parse(&no_length), "members.beam.length", "required");
+    // Without `length` the arc length comes from the end point (issue 8): the quarter circle
+    // of radius 4 is pi/2 * 4 long, exactly as when the length is given.
+    let model = parse(&no_length).unwrap().to_model().unwrap();
+    let arc: f64 = model.elements.iter().map(|e| e.length).sum();
+    assert!((arc - PI * 4.0 / 2.0).abs() < 1e-12, "{arc}");
+    // An end point off every arc of this tangent and curvature is still an error on it.
+    let off: String = quarter_circle("[4.0, 4.5, 0.0]")
+        .lines()
+        .filter(|l| !l.starts_with("length"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    expect_error(parse(&off), "members.beam.points[1]", "ends at");
     expect_error(
         parse_with(BASE, &["beam.tangent=[1,0,0]"]),
         "members.beam.tangent",

@@ -256,3 +256,33 @@ fn section_summary_reports_both_inertias() {
     assert_eq!(s.compliance[5][5], 1.0 / 4.0e6);
     assert_eq!(s.compliance[0][0], 0.0);
 }
+
+#[test]
+fn a_curved_member_takes_its_length_from_its_end_point() {
+    // Issue 8: a curved member needed `length` consistent with its end point to 1e-6 of the
+    // length. Without `length`, it is found from the end point. The precurved wing of the
+    // paper's Fig. 9 (k2 = 0.018 1/m, 16 m): tip at (sin(kL)/k, 0, -(1 - cos kL)/k).
+    let (k, l): (f64, f64) = (0.018, 16.0);
+    let tip = [(k * l).sin() / k, 0.0, -(1.0 - (k * l).cos()) / k];
+    let deck = |with_length: bool| {
+        let mut d = flexwing::deck::read_str(
+            flexwing::deck::PATIL_WING,
+            flexwing::deck::PATIL_WING_NAME,
+            &[],
+        )
+        .unwrap();
+        let w = d.member_mut("wing").unwrap();
+        w.curvature = [0.0, k, 0.0];
+        w.tangent = Some([1.0, 0.0, 0.0]);
+        w.length = with_length.then_some(l);
+        d.points.insert("tip".into(), tip);
+        d.to_model().unwrap()
+    };
+    let (given, found) = (deck(true), deck(false));
+    for (a, b) in given.nodes.iter().zip(&found.nodes) {
+        assert!((a.position - b.position).norm() < 1e-9 * l, "{a:?} {b:?}");
+    }
+    for (a, b) in given.elements.iter().zip(&found.elements) {
+        assert!((a.length - b.length).abs() < 1e-9 * l);
+    }
+}

@@ -530,13 +530,7 @@ fn curved<'d>(
     let tangent = member
         .tangent
         .ok_or_else(|| required("tangent", "the direction b1 at the start point"))?;
-    let length = member
-        .length
-        .ok_or_else(|| required("length", "the arc length of the member [m]"))?;
     direction(&field("tangent"), &tangent)?;
-    positive(&field("length"), length)?;
-    bounded(&field("length"), length, MAX_LENGTH, "m")?;
-
     let t = Vector3::from(tangent).normalize();
     let b2_ref = Vector3::from(member.b2);
     let c0 = section_frame(&t, &b2_ref).ok_or_else(|| {
@@ -552,6 +546,26 @@ fn curved<'d>(
     })?;
     let (start, end) = (&keys[0], &keys[1]);
     let point_at = |s: f64| start.position + c0 * (frame_rotation_integral(k, s) * Vector3::x());
+    // Without a length, the arc length is the one whose end comes nearest the end point (the
+    // curve then has to pass through it within the tolerance below): the end point is all a
+    // user has to type consistently with the tangent and curvature.
+    let length = match member.length {
+        Some(length) => length,
+        None => arc_length_to(
+            &point_at,
+            &|s| c0 * (frame_rotation(k, s) * Vector3::x()),
+            &end.position,
+        )
+        .ok_or_else(|| {
+            required(
+                "length",
+                "the arc length of the member [m] (no arc from the start point with this \
+                     tangent and curvature comes near the end point)",
+            )
+        })?,
+    };
+    positive(&field("length"), length)?;
+    bounded(&field("length"), length, MAX_LENGTH, "m")?;
 
     let computed_end = point_at(length);
     let miss = (computed_end - end.position).norm();
@@ -604,6 +618,35 @@ fn section_frame(b1: &Vector3<f64>, b2_ref: &Vector3<f64>) -> Option<Matrix3<f64
 }
 
 /// exp(k̃ s), the rotation of the section frame over an arc length s at constant k (Rodrigues).
+/// The arc length s > 0 at which the curve `point_at` comes nearest `target`: Newton on
+/// (point_at(s) − target)·tangent(s) = 0 from the chord length, where the tangent is the unit
+/// derivative of the curve. None if it does not settle on a positive length.
+fn arc_length_to(
+    point_at: &dyn Fn(f64) -> Vector3<f64>,
+    tangent: &dyn Fn(f64) -> Vector3<f64>,
+    target: &Vector3<f64>,
+) -> Option<f64> {
+    let mut s = (target - point_at(0.0)).norm();
+    if !(s.is_finite() && s > 0.0) {
+        return None;
+    }
+    for _ in 0..100 {
+        let (r, t) = (point_at(s) - target, tangent(s));
+        let g = r.dot(&t);
+        // d/ds (r·t) = t·t + r·t' with |t| = 1; the r·t' term by a difference.
+        let h = 1e-7 * s.max(1e-3);
+        let dg = 1.0 + r.dot(&((tangent(s + h) - tangent(s - h)) / (2.0 * h)));
+        let step = g / if dg.abs() > 0.1 { dg } else { 1.0 };
+        // Never more than half the current length per step.
+        let step = step.clamp(-0.5 * s, 0.5 * s);
+        s -= step;
+        if step.abs() <= 1e-14 * s {
+            return (s > 0.0).then_some(s);
+        }
+    }
+    None
+}
+
 fn frame_rotation(k: &Vector3<f64>, s: f64) -> Matrix3<f64> {
     let kn = k.norm();
     if kn == 0.0 {
