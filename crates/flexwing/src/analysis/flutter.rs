@@ -690,14 +690,18 @@ pub fn sweep_with_progress(
         }
         if let Some(prev) = result.points.last() {
             let u0 = prev.speed;
+            let mid = 0.5 * (u0 + u);
+            // A midpoint that already failed is not tried again (it would fail again).
+            let mid_failed = result.failures.iter().any(|(f, _)| *f == mid);
             if (uncertain || needs_smaller_step)
                 && u - u0 > min_step
                 && evaluations < max_evaluations
+                && !mid_failed
             {
                 // Refine: do the midpoint first, from the previous speed's steady state.
                 last_x = guess_before;
                 pending.push(u);
-                pending.push(0.5 * (u0 + u));
+                pending.push(mid);
                 continue;
             }
             if uncertain {
@@ -710,7 +714,9 @@ pub fn sweep_with_progress(
                 };
                 result.warnings.push(format!(
                     "tracking of {what} is uncertain between {u0} and {u} m/s{}",
-                    if u - u0 > min_step {
+                    if mid_failed {
+                        " (the speed between them failed)"
+                    } else if u - u0 > min_step {
                         " (the refinement budget is spent)"
                     } else {
                         " even at the smallest speed step: a crossing there may be missed or \
