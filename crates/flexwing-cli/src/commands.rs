@@ -203,8 +203,9 @@ pub fn check_mode_count(flag: &str, n: usize) -> Result<()> {
 }
 
 /// `--speeds FROM:TO:STEP`: the speeds must be airspeeds (at least [`limits::MIN_AIRSPEED`],
-/// at most [`limits::MAX_SPEED`]) and the grid at most [`MAX_SWEEP_POINTS`] points.
-pub fn check_sweep(spec: &str) -> Result<()> {
+/// at most [`limits::MAX_SPEED`]) and the grid at most [`MAX_SWEEP_POINTS`] points. Returns
+/// (FROM, TO, STEP).
+pub fn check_sweep(spec: &str) -> Result<(f64, f64, f64)> {
     let parts: Vec<&str> = spec.split(':').collect();
     let [from, to, step] = parts.as_slice() else {
         bail!("--speeds: expected FROM:TO:STEP in m/s, got `{spec}`");
@@ -251,7 +252,7 @@ pub fn check_sweep(spec: &str) -> Result<()> {
              is refined to 0.01 m/s anyway: use a coarser STEP"
         );
     }
-    Ok(())
+    Ok((from, to, step))
 }
 
 // ---------------------------------------------------------------------------------------------

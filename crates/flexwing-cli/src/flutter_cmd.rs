@@ -15,26 +15,7 @@ use crate::FlutterArgs;
 
 /// Parse FROM:TO:STEP into a list of speeds.
 pub fn parse_speeds(spec: &str) -> Result<Vec<f64>> {
-    crate::commands::check_sweep(spec)?;
-    let parts: Vec<&str> = spec.split(':').collect();
-    let [from, to, step] = parts.as_slice() else {
-        bail!("--speeds: expected FROM:TO:STEP, got `{spec}`");
-    };
-    let num = |s: &str, what: &str| {
-        s.trim()
-            .parse::<f64>()
-            .with_context(|| format!("--speeds: {what} `{s}` is not a number"))
-    };
-    let (from, to, step) = (num(from, "FROM")?, num(to, "TO")?, num(step, "STEP")?);
-    let ok = from.is_finite()
-        && to.is_finite()
-        && step.is_finite()
-        && from > 0.0
-        && to > from
-        && step > 0.0;
-    if !ok || (to - from) / step > 1e6 {
-        bail!("--speeds: need 0 < FROM < TO and STEP > 0 (got {from}:{to}:{step}); the airloads need a nonzero speed");
-    }
+    let (from, to, step) = crate::commands::check_sweep(spec)?;
     let n = ((to - from) / step + 1e-9).floor() as usize;
     Ok((0..=n).map(|i| from + step * i as f64).collect())
 }

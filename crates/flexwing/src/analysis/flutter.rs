@@ -13,7 +13,7 @@ use std::sync::Arc;
 use crate::eigen::{eigen_near, inverse_iteration, Eigenpair, Pencil, PencilStructure};
 use crate::error::SolveError;
 use crate::model::Model;
-use crate::modes;
+use crate::modes::{self, is_real, moves_the_structure};
 use crate::static_solve::{self, SteadyParams};
 use crate::system::{Inputs, System, SystemOptions};
 
@@ -360,27 +360,8 @@ enum RootStep {
     Found(Complex64, Vec<Complex64>),
     /// No root at the new speed correlates with it: the best MAC found.
     Lost(f64),
-    /// There was no root to track and no real root was found near zero.
-    Absent,
     /// It landed on the root an earlier track holds (two real roots joined in a pair).
     Joined,
-}
-
-fn is_real(s: Complex64) -> bool {
-    s.im.abs() <= 1e-8 * (1.0 + s.re.abs())
-}
-
-/// True if at least 1 % of an eigenvector (its squared norm) is element motion: real roots that
-/// are almost all inflow (the aerodynamic lag roots, always stable) are not divergence
-/// candidates, and their MAC on the motion would be noise.
-fn moves_the_structure(system: &System, v: &[Complex64]) -> bool {
-    let total: f64 = v.iter().map(|c| c.norm_sqr()).sum();
-    let motion: f64 = system
-        .layout()
-        .element_motion_indices()
-        .map(|i| v[i].norm_sqr())
-        .sum();
-    motion >= 0.01 * total
 }
 
 /// The representative with Im s ≥ 0 of an eigenpair of a real pencil (the conjugate pair has
@@ -398,30 +379,15 @@ fn upper(p: Eigenpair) -> Eigenpair {
 
 /// Follow the root `previous` (eigenvalue, eigenvector) to a new pencil by continuity: inverse
 /// iteration from it, then, unless that lands on a root with MAC ≥ 0.9, the eigenpairs near it
-/// with the best MAC. Without a previous root, take the real root nearest zero.
+/// with the best MAC; the eigenpairs `near` (Im ≥ 0) already computed at this speed are tried
+/// first.
 fn follow_root(
     system: &System,
     pencil: &Pencil,
-    previous: Option<&(Complex64, Vec<Complex64>)>,
-) -> RootStep {
-    follow_root_among(system, pencil, previous, &[])
-}
-
-/// [`follow_root`], trying first the eigenpairs `near` (Im ≥ 0) already computed at this speed.
-fn follow_root_among(
-    system: &System,
-    pencil: &Pencil,
-    previous: Option<&(Complex64, Vec<Complex64>)>,
+    (s, v): &(Complex64, Vec<Complex64>),
     near: &[Eigenpair],
 ) -> RootStep {
-    let Some((s, v)) = previous else {
-        let near = eigen_near(pencil, Complex64::new(0.0, 0.0), 4).unwrap_or_default();
-        return near
-            .into_iter()
-            .filter(|p| is_real(p.value))
-            .min_by(|a, b| a.value.re.abs().total_cmp(&b.value.re.abs()))
-            .map_or(RootStep::Absent, |p| RootStep::Found(p.value, p.vector));
-    };
+    let s = *s;
     if let Some((mac, p)) = near
         .iter()
         .map(|p| (modes::mac(system, v, &p.vector), p))
@@ -598,7 +564,7 @@ pub fn sweep_with_progress(
             };
             let mut followed: Vec<RootStep> = statics
                 .iter()
-                .map(|(_, root)| follow_root_among(lin.system, &pencil, Some(root), &near))
+                .map(|(_, root)| follow_root(lin.system, &pencil, root, &near))
                 .collect();
             // Two tracks on one root (two real roots that joined in a pair): keep the first.
             for i in 1..followed.len() {
@@ -998,7 +964,7 @@ fn refine_divergence(
     let mut guess = start;
     let (u0, _, _) = refine_bracket(bracket, roots, tol, |u, _| {
         let (pencil, _) = lin.at(u, &mut guess).ok()?;
-        match follow_root(lin.system, &pencil, Some(&prev)) {
+        match follow_root(lin.system, &pencil, &prev, &[]) {
             RootStep::Found(s, v) if is_real(s) => prev = (s, v),
             _ => return None,
         }

@@ -148,23 +148,30 @@ pub fn unstable_real_roots_at(
     let pairs = eigen_near(&pencil, Complex64::new(0.0, 0.0), wanted)?;
     let mut out: Vec<Mode> = pairs
         .into_iter()
-        .filter(|p| {
-            let s = p.value;
-            s.im.abs() <= 1e-8 * (1.0 + s.re.abs()) && s.re > 1e-8 * (1.0 + s.norm())
-        })
-        .filter(|p| {
-            let total: f64 = p.vector.iter().map(|c| c.norm_sqr()).sum();
-            let motion: f64 = system
-                .layout()
-                .element_motion_indices()
-                .map(|i| p.vector[i].norm_sqr())
-                .sum();
-            motion >= 0.01 * total
-        })
+        .filter(|p| is_real(p.value) && p.value.re > 1e-8 * (1.0 + p.value.norm()))
+        .filter(|p| moves_the_structure(system, &p.vector))
         .map(|p| describe(system, p))
         .collect();
     out.sort_by(|a, b| b.eigenvalue.re.total_cmp(&a.eigenvalue.re));
     Ok(out)
+}
+
+/// True if an eigenvalue is real to round-off (|Im s| ≤ 1e-8 (1 + |Re s|)).
+pub(crate) fn is_real(s: Complex64) -> bool {
+    s.im.abs() <= 1e-8 * (1.0 + s.re.abs())
+}
+
+/// True if at least 1 % of an eigenvector (its squared norm) is element motion: real roots that
+/// are almost all inflow (the aerodynamic lag roots, always stable) are not divergence or
+/// buckling candidates, and their MAC on the motion would be noise.
+pub(crate) fn moves_the_structure(system: &System, v: &[Complex64]) -> bool {
+    let total: f64 = v.iter().map(|c| c.norm_sqr()).sum();
+    let motion: f64 = system
+        .layout()
+        .element_motion_indices()
+        .map(|i| v[i].norm_sqr())
+        .sum();
+    motion >= 0.01 * total
 }
 
 /// The entry of largest modulus (zero if there is none).

@@ -72,9 +72,20 @@ pub fn largest_growth_rate(
 }
 
 /// The largest element-centre displacement of `x` from `reference` [m].
-fn amplitude_about(system: &System, x: &[f64], reference: &[f64]) -> f64 {
+/// The element-centre displacements `reference` has, for [`amplitude_about`].
+fn centre_displacements(system: &System, reference: &[f64]) -> Vec<nalgebra::Vector3<f64>> {
     (0..system.n_elements())
-        .map(|e| (system.element_state(x, e).u - system.element_state(reference, e).u).norm())
+        .map(|e| system.element_state(reference, e).u)
+        .collect()
+}
+
+/// The largest element-centre displacement of `x` from the reference centre displacements
+/// `reference` (one per element) [m].
+fn amplitude_about(system: &System, x: &[f64], reference: &[nalgebra::Vector3<f64>]) -> f64 {
+    reference
+        .iter()
+        .enumerate()
+        .map(|(e, u0)| (system.element_state(x, e).u - u0).norm())
         .fold(0.0, f64::max)
 }
 
@@ -415,11 +426,12 @@ impl Transient {
                 reference.len()
             )));
         }
-        let a0 = amplitude_about(&self.system, x0, reference);
+        let reference = centre_displacements(&self.system, reference);
+        let a0 = amplitude_about(&self.system, x0, &reference);
         let mut broken: Option<(f64, SolveError)> = None;
         let mut report = self.run_until(x0, params, &mut |t, x| {
             observe(t, x);
-            let amplitude = amplitude_about(&self.system, x, reference);
+            let amplitude = amplitude_about(&self.system, x, &reference);
             let bound = SPURIOUS_GROWTH_FACTOR * a0 * (rate.max(0.0) * t).exp();
             if a0 > 0.0 && amplitude > bound && broken.is_none() {
                 broken = Some((

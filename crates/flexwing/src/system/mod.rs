@@ -556,19 +556,9 @@ impl System {
     /// residual compares nearby rotations in one chart, so its roots do not depend on the charts
     /// and no approximation is made. Returns true if any set moved.
     pub fn switch_charts(&self, x: &mut [f64]) -> bool {
-        let cs = self.layout.column_scale();
-        let mut moved = false;
-        for o in self.layout.rotation_sets() {
-            let c = Vector3::new(x[o] * cs[o], x[o + 1] * cs[o + 1], x[o + 2] * cs[o + 2]);
-            if c.norm() > crate::rotation::CHART_SWITCH {
-                let twin = crate::rotation::other_chart(&c);
-                for i in 0..3 {
-                    x[o + i] = twin[i] / cs[o + i];
-                }
-                moved = true;
-            }
-        }
-        moved
+        self.rechart(x, |_, c| {
+            (c.norm() > crate::rotation::CHART_SWITCH).then(|| crate::rotation::other_chart(&c))
+        })
     }
 
     /// Express every set of rotation parameters of `x` in the chart nearer the same set of
@@ -576,15 +566,29 @@ impl System {
     /// in the charts of the current one before rates are formed from their difference. Returns
     /// true if any set moved.
     pub fn align_charts(&self, x: &mut [f64], reference: &[f64]) -> bool {
+        let reference = StateView::new(reference, self.layout.column_scale());
+        self.rechart(x, |o, c| {
+            match crate::rotation::nearest_chart(&c, &reference.vec3(o)) {
+                (twin, true) => Some(twin),
+                (_, false) => None,
+            }
+        })
+    }
+
+    /// Replace each set of rotation parameters c (physical values, first index o) of the scaled
+    /// state `x` by `choose(o, c)` where that is Some; true if any was replaced.
+    fn rechart(
+        &self,
+        x: &mut [f64],
+        mut choose: impl FnMut(usize, Vector3<f64>) -> Option<Vector3<f64>>,
+    ) -> bool {
         let cs = self.layout.column_scale();
         let mut moved = false;
         for o in self.layout.rotation_sets() {
-            let get =
-                |v: &[f64]| Vector3::new(v[o] * cs[o], v[o + 1] * cs[o + 1], v[o + 2] * cs[o + 2]);
-            let (c, twin) = crate::rotation::nearest_chart(&get(x), &get(reference));
-            if twin {
+            let c = StateView::new(x, cs).vec3(o);
+            if let Some(new) = choose(o, c) {
                 for i in 0..3 {
-                    x[o + i] = c[i] / cs[o + i];
+                    x[o + i] = new[i] / cs[o + i];
                 }
                 moved = true;
             }
