@@ -71,6 +71,74 @@ pub struct Airfoil {
     pub suction_efficiency: f64,
     /// Where the upwash that drives the leading-edge suction is taken. Default: mid-chord.
     pub suction_upwash: SuctionUpwash,
+    /// A trailing-edge flap on this element (table form, theory.md §5.4), or none.
+    pub flap: Option<Flap>,
+}
+
+/// A trailing-edge flap of a lifting element in table form (theory.md §5.2-5.4): the deflection δ
+/// of control `control` (positive trailing edge down) adds `cl_delta δ` to the lift
+/// coefficient, `cm_delta δ` to the moment coefficient about the aerodynamic centre and
+/// `cd_delta |δ|` (smoothed) to the drag coefficient.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flap {
+    /// Index of the control (in [`Model::controls`]) that sets the deflection.
+    pub control: usize,
+    /// Lift increment per radian of deflection, c_lδ [1/rad].
+    pub cl_delta: f64,
+    /// Moment increment per radian (about the aerodynamic centre, nose up), c_mδ [1/rad].
+    pub cm_delta: f64,
+    /// Drag increment per radian of |δ|, c_dδ [1/rad].
+    pub cd_delta: f64,
+}
+
+/// A control input: one scalar that the pilot sets (an input of the residual) or the trim finds
+/// (an unknown). Its value is a state of the system, so both cases share one layout.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Control {
+    /// Name (the deck's `[controls.NAME]` key), e.g. "elevator", "thrust".
+    pub name: String,
+    /// What the control moves.
+    pub kind: ControlKind,
+}
+
+/// What a control moves.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ControlKind {
+    /// The deflection [rad] of the flaps of the elements whose [`Airfoil::flap`] names this control.
+    Flap,
+    /// A concentrated force of magnitude = the control value [N] at a node, along `direction`
+    /// (unit vector, a-components of the undeformed structure). A follower force turns with the
+    /// node's rotation (thrust along the local chord); a dead one keeps its direction in frame a.
+    Force {
+        /// Index of the node it acts on.
+        node: usize,
+        /// Unit direction, a-components of the undeformed structure.
+        direction: Vector3<f64>,
+        /// True if it turns with the node (follower), false if fixed in frame a (dead).
+        follower: bool,
+    },
+}
+
+impl Control {
+    /// Unit of the control value: "rad" for a flap, "N" for a force.
+    pub fn unit(&self) -> &'static str {
+        match self.kind {
+            ControlKind::Flap => "rad",
+            ControlKind::Force { .. } => "N",
+        }
+    }
+}
+
+/// Trim of a free-flying model (theory.md §4.2, formulation A): the steady state in which the
+/// structure translates rigidly with frame a. The free structure's three translations are fixed
+/// by holding the displacement of `reference_node` at zero, and the three total-force balances
+/// that this leaves are met by the trimmed controls (e.g. thrust, elevator and a lateral one).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trim {
+    /// The node whose displacement is held at zero (the aircraft's reference point).
+    pub reference_node: usize,
+    /// The controls that are trim unknowns (indices into [`Model::controls`], exactly three).
+    pub controls: Vec<usize>,
 }
 
 /// The point whose upwash (minus the induced inflow λ0) sets the leading-edge suction force
@@ -170,6 +238,10 @@ pub struct Model {
     pub frame: FrameMotion,
     /// Air density [kg/m^3] for the lifting elements (0 when there is no air).
     pub air_density: f64,
+    /// Control inputs (flaps, thrust), in the order of [`crate::system::Inputs::controls`].
+    pub controls: Vec<Control>,
+    /// The trim of a free-flying model (no clamped node), or none (a supported structure).
+    pub trim: Option<Trim>,
 }
 
 impl Model {
@@ -261,6 +333,8 @@ impl Model {
             gravity: Vector3::zeros(),
             frame: FrameMotion::default(),
             air_density: 0.0,
+            controls: Vec::new(),
+            trim: None,
         }
     }
 
@@ -298,6 +372,17 @@ impl Model {
             air_density: self.air_density,
             gravity: self.gravity,
         }
+    }
+
+    /// True if no node is clamped: the model flies free (its rigid-body motion is part of the
+    /// solution, theory.md §4.2).
+    pub fn is_free_flying(&self) -> bool {
+        !self.nodes.iter().any(|n| n.support == Support::Clamped)
+    }
+
+    /// Index of the control with the given name.
+    pub fn control_by_name(&self, name: &str) -> Option<usize> {
+        self.controls.iter().position(|c| c.name == name)
     }
 
     /// True if any element carries an airfoil.

@@ -102,6 +102,7 @@ fn tree_model(rng: &mut Rng) -> Model {
                 } else {
                     SuctionUpwash::MidChord
                 },
+                flap: None,
             }),
         });
     }
@@ -185,6 +186,8 @@ fn tree_model(rng: &mut Rng) -> Model {
             angular_velocity: Vector3::new(0.1, -0.2, 0.3),
         },
         air_density: 1.2,
+        controls: Vec::new(),
+        trim: None,
     }
 }
 

@@ -165,6 +165,8 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
         gravity,
         frame,
         air_density,
+        controls: Vec::new(),
+        trim: None,
     };
     if let Some(flight) = &deck.flight {
         model.pitch_about_a1(flight.root_aoa_deg.to_radians());
@@ -262,6 +264,7 @@ impl Mesh {
                     crate::model::SuctionUpwash::ThreeQuarterChord
                 }
             },
+            flap: None,
         });
 
         let k = Vector3::from(member.curvature);
