@@ -151,7 +151,7 @@ pub fn estimate_memory(size: &deck::ModelSize, work: Work) -> u64 {
 }
 
 /// Refuse a model whose estimated memory exceeds the budget, before it is built.
-fn check_memory(deck: &Deck) -> Result<()> {
+pub fn check_memory(deck: &Deck) -> Result<()> {
     let Some((work, limit, how)) = BUDGET.get() else {
         return Ok(());
     };

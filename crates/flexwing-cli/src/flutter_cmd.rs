@@ -60,6 +60,7 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     let options = flexwing::system::SystemOptions {
         bending_correction: l.deck.solver().bending_correction && !args.deck.plain_element,
         aerodynamics: true,
+        ..Default::default()
     };
     let r = run_sweep(&l.model, &options, &params, args.deck.json)?;
     let dir = out_dir(&args.deck.out, "flutter")?;

@@ -1,6 +1,7 @@
 //! `flexwing`: command-line front end. Results go to stdout (or JSON with `--json`) and files in
 //! an output folder; status and errors go to stderr.
 
+mod aircraft_cmd;
 mod commands;
 mod flutter_cmd;
 mod paper_data;
@@ -39,8 +40,41 @@ enum Command {
     Flutter(FlutterArgs),
     /// Time marching from the steady state, released along an aeroelastic mode (decay, growth, LCO).
     Simulate(SimulateArgs),
+    /// Trim the free-flying aircraft (default: the built-in Patil aircraft) at one speed or a
+    /// range of speeds: angle of attack, elevator, thrust, deformation.
+    Trim(TrimArgs),
+    /// Trim, then the flight-dynamics roots of the free aircraft, each classified from its
+    /// eigenvector (phugoid, short period, Dutch roll, roll, spiral, elastic, aero, neutral).
+    FlightModes(FlightModesArgs),
     /// Run every study of the paper implemented so far and write tables and figures.
     Reproduce(ReproduceArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct TrimArgs {
+    #[command(flatten)]
+    pub deck: DeckArgs,
+    /// Speeds FROM:TO:STEP [m/s] (default: the deck's flight speed).
+    #[arg(long)]
+    pub speeds: Option<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct FlightModesArgs {
+    #[command(flatten)]
+    pub deck: DeckArgs,
+    /// Flight speed [m/s] (overrides flight.speed).
+    #[arg(long)]
+    pub speed: Option<f64>,
+    /// Speeds FROM:TO:STEP [m/s]: a root locus over speed.
+    #[arg(long)]
+    pub speeds: Option<String>,
+    /// Number of roots nearest the origin to compute and classify.
+    #[arg(long, default_value_t = 80)]
+    pub count: usize,
+    /// List the aerodynamic lag roots too.
+    #[arg(long)]
+    pub all: bool,
 }
 
 /// Options shared by the commands that read a deck.
@@ -188,6 +222,8 @@ fn output_folder(cli: &Command) -> (PathBuf, &'static str) {
         Command::Modes(a) => (&a.deck.out, "modes"),
         Command::Flutter(a) => (&a.deck.out, "flutter"),
         Command::Simulate(a) => (&a.deck.out, "simulate"),
+        Command::Trim(a) => (&a.deck.out, "trim"),
+        Command::FlightModes(a) => (&a.deck.out, "flight-modes"),
         Command::Reproduce(a) => (&a.out, "reproduce"),
     };
     (
@@ -213,6 +249,8 @@ fn check_arguments(cli: &Command) -> anyhow::Result<()> {
         Command::Modes(a) => Some((&a.deck, commands::Work::Eigen)),
         Command::Flutter(a) => Some((&a.deck, commands::Work::Eigen)),
         Command::Simulate(a) => Some((&a.deck, commands::Work::Simulate { steps: a.steps })),
+        Command::Trim(a) => Some((&a.deck, commands::Work::Static)),
+        Command::FlightModes(a) => Some((&a.deck, commands::Work::Eigen)),
         Command::Reproduce(_) => None,
     };
     if let Some((d, work)) = deck_args {
@@ -229,6 +267,22 @@ fn check_arguments(cli: &Command) -> anyhow::Result<()> {
             simulate_cmd::check_arguments(a)?;
         }
         Command::Modes(a) => commands::check_mode_count("--count", a.count)?,
+        Command::Trim(a) => {
+            if let Some(s) = &a.speeds {
+                commands::check_sweep(s)?;
+            }
+        }
+        Command::FlightModes(a) => {
+            commands::check_mode_count("--count", a.count)?;
+            if let Some(s) = &a.speeds {
+                commands::check_sweep(s)?;
+            }
+            if let Some(u) = a.speed {
+                if !(u.is_finite() && u > 0.0) {
+                    anyhow::bail!("--speed must be a positive number of m/s, not {u}");
+                }
+            }
+        }
         _ => {}
     }
     Ok(())
@@ -238,6 +292,8 @@ fn run(command: Command) -> anyhow::Result<()> {
     match command {
         Command::Static(a) => commands::run_static(&a),
         Command::Modes(a) => commands::run_modes(&a),
+        Command::Trim(a) => aircraft_cmd::run_trim(&a),
+        Command::FlightModes(a) => aircraft_cmd::run_flight_modes(&a),
         Command::Flutter(a) => flutter_cmd::run(&a),
         Command::Simulate(a) => simulate_cmd::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),

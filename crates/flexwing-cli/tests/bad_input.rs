@@ -531,6 +531,57 @@ fn overrides_and_memory_flags() {
     );
 }
 
+#[test]
+fn aircraft_deck_controls_trim_and_stiffness_factor() {
+    let deck = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/patil-aircraft.toml");
+    let deck = deck.to_str().unwrap();
+    let cases: [(&str, &str, &[&str]); 6] = [
+        (
+            "aircraft-stiffness-factor",
+            "structure.stiffness_factor=0",
+            &["structure.stiffness_factor", "must be positive"],
+        ),
+        (
+            "aircraft-trim-count",
+            "trim.controls=[\"thrust\",\"elevator\"]",
+            &["trim.controls", "fewer unknowns than conditions"],
+        ),
+        (
+            "aircraft-trim-unknown",
+            "trim.controls=[\"thrust\",\"elevator\",\"rudder\"]",
+            &["trim.controls[2]", "unknown control `rudder`"],
+        ),
+        (
+            "aircraft-flap-member",
+            "controls.elevator.members=[\"boom\"]",
+            &[
+                "controls.elevator.members[0]",
+                "no [members.boom.aero] table",
+            ],
+        ),
+        (
+            "aircraft-clamped-trim",
+            "supports.root=clamped",
+            &["trim", "no rigid-body motion to trim"],
+        ),
+        (
+            "aircraft-root-aoa",
+            "flight.root_aoa_deg=3",
+            &["flight.root_aoa_deg", "must be 0 for a trimmed"],
+        ),
+    ];
+    for (name, set, expect) in cases {
+        let mut phrases = vec!["patil-aircraft.toml"];
+        phrases.extend_from_slice(expect);
+        refused(name, &["static", deck, "--set", set], &phrases);
+    }
+    refused(
+        "aircraft-alpha",
+        &["flutter", deck, "--alpha", "4"],
+        &["flight.root_aoa_deg", "the trim finds the attitude"],
+    );
+}
+
 // ---------------------------------------------------------------------------------------------
 // Output folder and streams
 

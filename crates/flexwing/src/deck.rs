@@ -41,9 +41,10 @@ pub use validate::limits;
 pub use sections::{SectionInertias, SectionStiffness, SectionSummary};
 
 pub use schema::{
-    AeroSettings, Deck, DistributedLoadInput, FlightSettings, FrameInput, GravityInput,
-    InertiaAxis, LumpedInertia, LumpedMassInput, MemberInput, PointLoadInput, Rigidity,
-    SectionInput, SolverSettings, SupportKind,
+    AeroSettings, ControlInput, ControlKindInput, Deck, DistributedLoadInput, FlightSettings,
+    FrameInput, GravityInput, InertiaAxis, LumpedInertia, LumpedMassInput, MemberInput,
+    PointLoadInput, Rigidity, SectionInput, SolverSettings, StructureSettings, SupportKind,
+    TrimInput,
 };
 
 /// The shipped deck of the Patil, Hodges & Cesnik (2001) HALE wing (`models/patil-wing.toml`).
@@ -51,6 +52,13 @@ pub const PATIL_WING: &str = include_str!("../../../models/patil-wing.toml");
 
 /// File name used in error messages for [`PATIL_WING`].
 pub const PATIL_WING_NAME: &str = "models/patil-wing.toml";
+
+/// The shipped deck of the complete, free-flying Patil, Hodges & Cesnik (2001) HALE aircraft
+/// (`models/patil-aircraft.toml`): wing, tail boom, tails, payload, thrust, elevator and trim.
+pub const PATIL_AIRCRAFT: &str = include_str!("../../../models/patil-aircraft.toml");
+
+/// File name used in error messages for [`PATIL_AIRCRAFT`].
+pub const PATIL_AIRCRAFT_NAME: &str = "models/patil-aircraft.toml";
 
 /// Size of a deck's model, from [`Deck::size`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -225,9 +233,30 @@ impl Deck {
         self.flight.as_ref()
     }
 
-    /// Airfoil data of member `name` from `[members.NAME.aero]`, if given.
+    /// Airfoil data of member `name` from `[members.NAME.aero]`, if given (also when its
+    /// airloads are off, `enabled = false`).
     pub fn member_aero(&self, name: &str) -> Option<&AeroSettings> {
         self.members.get(name).and_then(|m| m.aero.as_ref())
+    }
+
+    /// The `[controls.NAME]` tables, in name order (the order of `Model::controls`).
+    pub fn controls(&self) -> &std::collections::BTreeMap<String, ControlInput> {
+        &self.controls
+    }
+
+    /// The `[trim]` table, if given.
+    pub fn trim(&self) -> Option<&TrimInput> {
+        self.trim.as_ref()
+    }
+
+    /// The factor on every section stiffness, `structure.stiffness_factor` (default 1).
+    pub fn stiffness_factor(&self) -> f64 {
+        self.structure.stiffness_factor
+    }
+
+    /// Set `structure.stiffness_factor`; checked by [`Deck::to_model`] like any field.
+    pub fn set_stiffness_factor(&mut self, factor: f64) {
+        self.structure.stiffness_factor = factor;
     }
 
     /// The derived section values of every member (mass per length, c.g. offset, inertias about
@@ -240,6 +269,7 @@ impl Deck {
                 let prefix = format!("members.{name}.section");
                 let inertia = sections::inertia(&prefix, &member.section, member.aero.as_ref())?;
                 let section = sections::build(&prefix, &member.section, &inertia)?;
+                let section = sections::scaled(section, self.structure.stiffness_factor)?;
                 Ok(sections::summary(name, &member.section, &inertia, &section))
             })
             .collect::<Result<_, FieldError>>()
@@ -273,6 +303,7 @@ impl Deck {
         crate::system::SystemOptions {
             bending_correction: self.solver.bending_correction,
             aerodynamics,
+            ..Default::default()
         }
     }
 
@@ -309,7 +340,7 @@ impl Deck {
         for m in self.members.values() {
             size.elements = size.elements.saturating_add(m.elements);
             size.nodes = size.nodes.saturating_add(m.elements.saturating_add(1));
-            if let Some(a) = &m.aero {
+            if let Some(a) = m.aero.filter(|a| a.enabled) {
                 size.inflow_states = size
                     .inflow_states
                     .saturating_add(m.elements.saturating_mul(a.inflow_states));
@@ -322,7 +353,11 @@ impl Deck {
     /// marching), checked: a deck with a lifting member needs `flight.speed` of at least
     /// [`limits::MIN_AIRSPEED`]. `None` if the deck has no lifting member (in vacuo).
     pub fn require_airspeed(&self) -> Result<Option<f64>, DeckError> {
-        let Some((name, _)) = self.members.iter().find(|(_, m)| m.aero.is_some()) else {
+        let Some((name, _)) = self
+            .members
+            .iter()
+            .find(|(_, m)| m.aero.is_some_and(|a| a.enabled))
+        else {
             return Ok(None);
         };
         let error = |message: String| DeckError {

@@ -20,6 +20,12 @@ pub enum SolveError {
         /// stepping (a single Newton solve, a time step).
         load_factor: f64,
     },
+    /// A trim of a free-flying model did not converge.
+    #[error("the trim did not converge: {detail}")]
+    TrimFailed {
+        /// What failed and the worst unmet equation.
+        detail: String,
+    },
     /// The Jacobian could not be factorised.
     #[error(
         "the Jacobian is singular ({detail}); the structure may be unconstrained (a mechanism), \
@@ -90,11 +96,16 @@ pub enum ModelError {
     /// The model has no beam elements.
     #[error("the model has no elements")]
     Empty,
-    /// No node is clamped to frame a: the structure would have free rigid-body motion.
+    /// No node is clamped to frame a and the model has no trim: the structure would have free
+    /// rigid-body motion with nothing to fix its steady state.
     #[error(
-        "no node is clamped: the structure is free-floating (free flight needs the aircraft model)"
+        "no node is clamped and the model has no trim: a free-flying structure needs a trim \
+         (reference point and trimmed controls) for its steady state"
     )]
     NoSupport,
+    /// The trim of a free-flying model is not well posed.
+    #[error("trim: {0}")]
+    BadTrim(String),
     /// An item refers to a node index that does not exist.
     #[error("{what} refers to node {node}, but the model has {count} nodes")]
     BadNode {

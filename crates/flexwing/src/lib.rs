@@ -33,6 +33,7 @@
 #![warn(missing_docs)]
 
 pub mod aero;
+pub mod aircraft;
 pub mod analysis;
 pub mod beam;
 pub mod deck;
@@ -45,8 +46,8 @@ pub mod section;
 pub mod solve;
 pub mod system;
 
-pub use analysis::{flutter, report, study};
-pub use solve::{eigen, modes, newton, static_solve, transient};
+pub use analysis::{flight, flutter, report, study};
+pub use solve::{eigen, modes, newton, static_solve, transient, trim};
 
 /// The types most programs need, in one import.
 pub mod prelude {

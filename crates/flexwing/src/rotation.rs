@@ -69,6 +69,16 @@ pub fn rotation_vector(c: &Vector3<f64>) -> Vector3<f64> {
     p * (angle_of(&p) / norm)
 }
 
+/// WM parameters c = 4 tan(φ/4) n of the rotation by φ about n (`phi` = φ n, |φ| < 2π): the
+/// inverse of [`rotation_vector`].
+pub fn from_rotation_vector(phi: &Vector3<f64>) -> Vector3<f64> {
+    let angle = phi.norm();
+    if angle == 0.0 {
+        return Vector3::zeros();
+    }
+    phi * (4.0 * (0.25 * angle).tan() / angle)
+}
+
 /// Rotation matrix C(c), eq. (1.2).
 pub fn c_matrix<T: Scalar>(c: &Vector3<T>) -> Matrix3<T> {
     let ctc = c.dot(c);

@@ -16,6 +16,7 @@ use num_complex::Complex64;
 const PLAIN: SystemOptions = SystemOptions {
     bending_correction: false,
     aerodynamics: true,
+    trim: true,
 };
 
 fn speeds(from: f64, to: f64, step: f64) -> Vec<f64> {

@@ -15,10 +15,12 @@ fn hale_wing(n: usize) -> Model {
 const PLAIN: SystemOptions = SystemOptions {
     bending_correction: false,
     aerodynamics: false,
+    trim: true,
 };
 const CORRECTED: SystemOptions = SystemOptions {
     bending_correction: true,
     aerodynamics: false,
+    trim: true,
 };
 
 fn rel(a: f64, b: f64) -> f64 {

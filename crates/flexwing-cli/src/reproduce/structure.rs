@@ -7,6 +7,7 @@ pub(super) fn table2(dir: &Path, report: &mut String) -> Result<serde_json::Valu
     let plain = SystemOptions {
         bending_correction: false,
         aerodynamics: false,
+        ..Default::default()
     };
     let meshes = [8usize, 16, 32, 64];
     let mut conv = Vec::new();

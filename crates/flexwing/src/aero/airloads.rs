@@ -38,6 +38,32 @@ pub struct AeroConstants {
     pub suction_point: f64,
     /// Peters inflow matrices A, b, c of eq. (5.8); their size is the number of inflow states.
     pub inflow: InflowMatrices,
+    /// Trailing-edge flap increments (table form, §5.4), if the element has a flap.
+    pub flap: Option<FlapCoefficients>,
+}
+
+/// Flap increments per radian of deflection δ (positive trailing edge down), theory.md
+/// eqs. (5.3), (5.5), (5.6).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlapCoefficients {
+    /// Lift coefficient per radian, c_lδ.
+    pub cl_delta: f64,
+    /// Moment coefficient (about the aerodynamic centre) per radian, c_mδ.
+    pub cm_delta: f64,
+    /// Drag coefficient per radian of |δ|, c_dδ.
+    pub cd_delta: f64,
+}
+
+/// Width of the smooth |δ| of the flap drag [rad]: |δ| ≈ √(δ² + ε²) − ε, so that Newton sees a
+/// smooth residual when δ is a trim unknown (theory.md §5.2, note to eq. 5.6). Differs from |δ|
+/// by less than ε = 1e-3 rad (0.06°).
+pub const FLAP_DRAG_SMOOTHING: f64 = 1e-3;
+
+/// The smooth |δ| of the flap drag and its derivative.
+fn smooth_abs<T: Scalar>(delta: T) -> (T, T) {
+    let eps = T::of(FLAP_DRAG_SMOOTHING);
+    let root = (delta * delta + eps * eps).sqrt();
+    (root - eps, delta / root)
 }
 
 impl AeroConstants {
@@ -57,7 +83,9 @@ fn v<T: Scalar>(x: &[T], i: usize) -> Vector3<T> {
     Vector3::new(x[i], x[i + 1], x[i + 2])
 }
 
-/// Section loads (f_B, m_B) per unit span from B-frame velocities, their rates and λ0 (eqs. 5.2-5.7).
+/// Section loads (f_B, m_B) per unit span from B-frame velocities, their rates, λ0 and the flap
+/// deflection δ (ignored without a flap), eqs. 5.2-5.7.
+#[allow(clippy::too_many_arguments)]
 pub fn section_loads<T: Scalar>(
     a: &AeroConstants,
     density: f64,
@@ -66,6 +94,7 @@ pub fn section_loads<T: Scalar>(
     veld: &Vector3<T>,
     omgd: &Vector3<T>,
     lambda0: T,
+    delta: T,
 ) -> (Vector3<T>, Vector3<T>) {
     let (b, d) = (a.semichord, a.d);
     let rho = T::of(density);
@@ -73,7 +102,16 @@ pub fn section_loads<T: Scalar>(
     let v2 = vel[1];
     let w = -vel[2] + omg[0] * T::of(a.e34());
     let s = w - lambda0;
-    let lc = rho * T::of(b) * v2 * (s * T::of(a.lift_slope) + v2 * T::of(a.cl0));
+    // Flap increments of the lift, moment and drag coefficients (eqs. 5.3, 5.5, 5.6).
+    let (cl, cm, cd) = match &a.flap {
+        Some(f) => (
+            T::of(a.cl0) + delta * T::of(f.cl_delta),
+            T::of(a.cm0) + delta * T::of(f.cm_delta),
+            T::of(a.cd0) + smooth_abs(delta).0 * T::of(f.cd_delta),
+        ),
+        None => (T::of(a.cl0), T::of(a.cm0), T::of(a.cd0)),
+    };
+    let lc = rho * T::of(b) * v2 * (s * T::of(a.lift_slope) + v2 * cl);
     let lnc = pi * rho * T::of(b * b) * (-veld[2] - omgd[0] * T::of(d));
     let mref = lc * T::of(a.ac_arm)
         + pi * rho
@@ -81,14 +119,13 @@ pub fn section_loads<T: Scalar>(
             * (-veld[2] * T::of(d)
                 - v2 * omg[0] * T::of(0.5 * b)
                 - omgd[0] * T::of(b * b / 8.0 + d * d))
-        + rho * T::of(2.0 * b * b) * v2 * v2 * T::of(a.cm0);
+        + rho * T::of(2.0 * b * b) * v2 * v2 * cm;
     // Leading-edge suction: ρ b a0 (w_s − λ0)² with w_s the upwash at `suction_point`; with the
     // mid-chord point this is Garrick's unsteady suction (docs/theory-notes.md). Without pitch
     // rate it equals the lift tilt Lc·αe.
     let ss = -vel[2] + omg[0] * T::of(a.suction_point) - lambda0;
-    let tilt =
-        (rho * T::of(b) * ss * (ss * T::of(a.lift_slope) + v2 * T::of(a.cl0))) * T::of(a.suction);
-    let f2 = tilt - rho * T::of(b * a.cd0) * v2 * v2;
+    let tilt = (rho * T::of(b) * ss * (ss * T::of(a.lift_slope) + v2 * cl)) * T::of(a.suction);
+    let f2 = tilt - rho * T::of(b) * cd * v2 * v2;
     (
         Vector3::new(T::zero(), f2, lc + lnc),
         Vector3::new(mref, T::zero(), T::zero()),
@@ -110,6 +147,7 @@ pub fn residual<T: Scalar>(
     xdot: &[T],
     lambda: &[T],
     lambdadot: &[T],
+    delta: T,
     eq: &mut [T],
     inflow: &mut [T],
 ) {
@@ -124,7 +162,7 @@ pub fn residual<T: Scalar>(
     for (l, bi) in lambda.iter().zip(a.inflow.b.iter()) {
         lambda0 += *l * T::of(0.5 * bi);
     }
-    let (fb, mb) = section_loads(a, density, &vel, &omg, &veld, &omgd, lambda0);
+    let (fb, mb) = section_loads(a, density, &vel, &omg, &veld, &omgd, lambda0, delta);
     let t = c_matrix(&v(x, var::THETA)).transpose() * mat3::<T>(&k.c_ab);
     let hl = T::of(0.5 * k.length * load_factor);
     let fa = t * fb * hl;
@@ -166,6 +204,8 @@ pub struct AeroJacobians {
     pub inflow_lambda: DMatrix<f64>,
     /// d(inflow)/dλ̇ (n x n): the Peters matrix A, eq. (5.8).
     pub inflow_lambdadot: DMatrix<f64>,
+    /// d(eq)/dδ (12): the flap increments of the loads (zero without a flap).
+    pub eq_delta: nalgebra::SVector<f64, 12>,
 }
 
 impl AeroJacobians {
@@ -179,6 +219,7 @@ impl AeroJacobians {
             inflow_xdot: DMatrix::zeros(n, NX),
             inflow_lambda: DMatrix::zeros(n, n),
             inflow_lambdadot: DMatrix::zeros(n, n),
+            eq_delta: nalgebra::SVector::zeros(),
         }
     }
 }
@@ -193,6 +234,7 @@ pub fn jacobians(
     x: &[f64],
     xdot: &[f64],
     lambda: &[f64],
+    delta: f64,
     out: &mut AeroJacobians,
 ) {
     let n = a.states();
@@ -203,21 +245,45 @@ pub fn jacobians(
     let veld = m11 * pd + m12 * hd;
     let omgd = m21 * pd + m22 * hd;
     let lambda0: f64 = (0..n).map(|i| 0.5 * a.inflow.b[i] * lambda[i]).sum();
-    let (fb, mb) = section_loads(a, density, &vel, &omg, &veld, &omgd, lambda0);
+    let (fb, mb) = section_loads(a, density, &vel, &omg, &veld, &omgd, lambda0, delta);
     let (b, d, e34) = (a.semichord, a.d, a.e34());
+    let (cl, cm, cd, dcl, dcm, dcd) = match &a.flap {
+        Some(f) => {
+            let (abs, dabs) = smooth_abs(delta);
+            (
+                a.cl0 + f.cl_delta * delta,
+                a.cm0 + f.cm_delta * delta,
+                a.cd0 + f.cd_delta * abs,
+                f.cl_delta,
+                f.cm_delta,
+                f.cd_delta * dabs,
+            )
+        }
+        None => (a.cl0, a.cm0, a.cd0, 0.0, 0.0, 0.0),
+    };
     let rho = density;
     let pib2 = std::f64::consts::PI * rho * b * b;
     let v2 = vel[1];
     let s = -vel[2] + e34 * omg[0] - lambda0;
     // Partials of (f2, Lc + Lnc, M_ref) with respect to V2, the upwash minus λ0 (for f2: at the
     // suction point), and the direct terms.
-    let dlc_dv2 = rho * b * (a.lift_slope * s + 2.0 * a.cl0 * v2);
+    let dlc_dv2 = rho * b * (a.lift_slope * s + 2.0 * cl * v2);
     let dlc_ds = rho * b * v2 * a.lift_slope;
     let on = a.suction;
     let ss = -vel[2] + a.suction_point * omg[0] - lambda0;
-    let df2_ds = on * rho * b * (2.0 * a.lift_slope * ss + a.cl0 * v2);
-    let df2_dv2 = on * rho * b * a.cl0 * ss - 2.0 * rho * b * v2 * a.cd0;
-    let dm_dv2 = a.ac_arm * dlc_dv2 - pib2 * 0.5 * b * omg[0] + 4.0 * rho * b * b * v2 * a.cm0;
+    let df2_ds = on * rho * b * (2.0 * a.lift_slope * ss + cl * v2);
+    let df2_dv2 = on * rho * b * cl * ss - 2.0 * rho * b * v2 * cd;
+    let dm_dv2 = a.ac_arm * dlc_dv2 - pib2 * 0.5 * b * omg[0] + 4.0 * rho * b * b * v2 * cm;
+    // d(f2, Lc, M_ref)/dδ, the flap column.
+    let dlc_dd = rho * b * v2 * v2 * dcl;
+    let dy_dd = nalgebra::Vector6::new(
+        0.0,
+        on * rho * b * ss * v2 * dcl - rho * b * v2 * v2 * dcd,
+        dlc_dd,
+        a.ac_arm * dlc_dd + 2.0 * rho * b * b * v2 * v2 * dcm,
+        0.0,
+        0.0,
+    );
     let dm_ds = a.ac_arm * dlc_ds;
     let dm_dom1 = -pib2 * 0.5 * b * v2;
     // y = [f_B; m_B] as functions of z = [V; Omega] (6), zdot (6), lambda (n).
@@ -253,6 +319,12 @@ pub fn jacobians(
     let e_th_f = -t_th(&fb) * hl;
     let e_th_m = -t_th(&mb) * hl;
     let e_ph = -(tt * yz * g) * hl;
+    let e_d = -(tt * dy_dd) * hl;
+    for o in [0, 6] {
+        for i in 0..6 {
+            out.eq_delta[o + i] = e_d[i];
+        }
+    }
     let e_phd = -(tt * yzd * g) * hl;
     out.eq_x.fill(0.0);
     out.eq_xdot.fill(0.0);
@@ -339,6 +411,11 @@ mod tests {
             suction: 0.9,
             suction_point: -0.1, // mid-chord (d = 0.1 forward of the reference axis)
             inflow: InflowMatrices::new(4),
+            flap: Some(FlapCoefficients {
+                cl_delta: 2.5,
+                cm_delta: -0.35,
+                cd_delta: 0.15,
+            }),
         };
         (k, a)
     }
@@ -356,18 +433,23 @@ mod tests {
         let lam: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
         let lamd: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
         let mut jac = AeroJacobians::zeros(n);
-        jacobians(&k, &a, 0.8, RHO, &x, &xd, &lam, &mut jac);
+        let delta = 0.07;
+        jacobians(&k, &a, 0.8, RHO, &x, &xd, &lam, delta, &mut jac);
         let cplx = |v: &[f64]| {
             v.iter()
                 .map(|&r| Complex64::new(r, 0.0))
                 .collect::<Vec<_>>()
         };
         let h = 1e-30;
+        let eval_d =
+            |x: &[Complex64], xd: &[Complex64], l: &[Complex64], ld: &[Complex64], d: Complex64| {
+                let mut eq = vec![Complex64::new(0.0, 0.0); 12];
+                let mut inf = vec![Complex64::new(0.0, 0.0); n];
+                residual(&k, &a, 0.8, RHO, x, xd, l, ld, d, &mut eq, &mut inf);
+                (eq, inf)
+            };
         let eval = |x: &[Complex64], xd: &[Complex64], l: &[Complex64], ld: &[Complex64]| {
-            let mut eq = vec![Complex64::new(0.0, 0.0); 12];
-            let mut inf = vec![Complex64::new(0.0, 0.0); n];
-            residual(&k, &a, 0.8, RHO, x, xd, l, ld, &mut eq, &mut inf);
-            (eq, inf)
+            eval_d(x, xd, l, ld, Complex64::new(delta, 0.0))
         };
         let mut worst = 0.0f64;
         let mut check = |an: f64, cs: f64, scale: f64| worst = worst.max((an - cs).abs() / scale);
@@ -422,7 +504,50 @@ mod tests {
                 }
             }
         }
+        // The flap column, at a deflection of either sign and near zero (smoothed |δ|).
+        for d in [delta, -0.03, 2e-4] {
+            jacobians(&k, &a, 0.8, RHO, &x, &xd, &lam, d, &mut jac);
+            let (eq, _) = eval_d(
+                &cplx(&x),
+                &cplx(&xd),
+                &cplx(&lam),
+                &cplx(&lamd),
+                Complex64::new(d, h),
+            );
+            for i in 0..12 {
+                check(jac.eq_delta[i], eq[i].im / h, 1.0);
+            }
+        }
+        assert!(jac.eq_delta.norm() > 1e-3, "the flap column is exercised");
         assert!(worst < 1e-10, "worst mismatch {worst:e}");
+    }
+
+    #[test]
+    fn flap_increments_are_the_table_values() {
+        // Steady flow, no inflow, no pitch rate: a deflection δ adds ρ b U² c_lδ δ to the lift
+        // (eq. 5.3), 2 ρ b² U² c_mδ δ + ac_arm ΔL to M_ref (eq. 5.5) and −ρ b U² c_dδ |δ| to f2
+        // (eq. 5.6, |δ| smoothed by at most ε).
+        let (_, mut a) = constants();
+        a.suction = 0.0;
+        let vel = Vector3::new(0.0, 30.0, -1.0);
+        let z = Vector3::zeros();
+        let (f0, m0) = section_loads(&a, RHO, &vel, &z, &z, &z, 0.0, 0.0);
+        let d = 0.1;
+        let (f1, m1) = section_loads(&a, RHO, &vel, &z, &z, &z, 0.0, d);
+        let (b, q) = (a.semichord, RHO * 900.0);
+        let lift = q * b * 2.5 * d;
+        assert!((f1[2] - f0[2] - lift).abs() < 1e-12 * lift);
+        let moment = a.ac_arm * lift + 2.0 * q * b * b * (-0.35) * d;
+        assert!((m1[0] - m0[0] - moment).abs() < 1e-12);
+        let drag = q * b * 0.15 * d;
+        let dd = f0[1] - f1[1];
+        assert!(dd < drag && dd > drag - q * b * 0.15 * FLAP_DRAG_SMOOTHING);
+        // No flap: the deflection does nothing.
+        a.flap = None;
+        assert_eq!(
+            section_loads(&a, RHO, &vel, &z, &z, &z, 0.0, d),
+            section_loads(&a, RHO, &vel, &z, &z, &z, 0.0, 0.0)
+        );
     }
 
     #[test]
@@ -436,14 +561,14 @@ mod tests {
         let (u, alpha): (f64, f64) = (30.0, 0.05);
         let vel = Vector3::new(0.0, u * alpha.cos(), -u * alpha.sin());
         let z = Vector3::zeros();
-        let (f, m) = section_loads(&a, RHO, &vel, &z, &z, &z, 0.0);
+        let (f, m) = section_loads(&a, RHO, &vel, &z, &z, &z, 0.0, 0.0);
         let lc = RHO * a.semichord * u * alpha.cos() * a.lift_slope * u * alpha.sin();
         assert!((f[2] - lc).abs() < 1e-12 * lc);
         assert!((m[0] - a.ac_arm * lc).abs() < 1e-12 * lc);
         // full leading-edge suction: f2 = Lc * alpha_e; with efficiency 0 only the (zero) drag is left
         assert!((f[1] - lc * (alpha.tan())).abs() < 1e-12 * lc);
         a.suction = 0.0;
-        assert_eq!(section_loads(&a, RHO, &vel, &z, &z, &z, 0.0).0[1], 0.0);
+        assert_eq!(section_loads(&a, RHO, &vel, &z, &z, &z, 0.0, 0.0).0[1], 0.0);
     }
 
     #[test]
@@ -464,7 +589,7 @@ mod tests {
         let q = -vel[2] + (0.5 * b - d) * omg[0];
         let pi = std::f64::consts::PI;
         let garrick = pi * RHO * b * (2.0 * (q - lambda0) - b * omg[0]).powi(2) / 2.0;
-        let (f, _) = section_loads(&a, RHO, &vel, &omg, &z, &z, lambda0);
+        let (f, _) = section_loads(&a, RHO, &vel, &omg, &z, &z, lambda0, 0.0);
         assert!(
             (f[1] - garrick).abs() < 1e-12 * garrick,
             "{} vs {garrick}",
@@ -472,7 +597,7 @@ mod tests {
         );
         // The 3/4-chord point instead gives the lift tilt Lc·αe, which differs under pitch rate.
         a.suction_point = 0.5 * b - d;
-        let (f34, _) = section_loads(&a, RHO, &vel, &omg, &z, &z, lambda0);
+        let (f34, _) = section_loads(&a, RHO, &vel, &omg, &z, &z, lambda0, 0.0);
         let tilt = f34[2] * (q - lambda0) / vel[1];
         assert!((f34[1] - tilt).abs() < 1e-12 * tilt);
         assert!((f34[1] - garrick).abs() > 0.1 * garrick);
@@ -482,7 +607,7 @@ mod tests {
         a.suction_point = -d;
         let omg = Vector3::new(2.0, 0.0, 0.0);
         let vel = Vector3::new(0.0, 28.0, -(lambda0 + d * omg[0]));
-        let (f, _) = section_loads(&a, RHO, &vel, &omg, &z, &z, lambda0);
+        let (f, _) = section_loads(&a, RHO, &vel, &omg, &z, &z, lambda0, 0.0);
         assert!(f[1].abs() < 1e-14, "suction {}", f[1]);
         assert!(f[2].abs() > 0.1, "lift {}", f[2]);
     }

@@ -26,17 +26,23 @@ pub struct PetersAirloads {
     block: ElementBlock,
     nodes: [NodeBlock; 2],
     inflow: Range<usize>,
+    /// The state that holds the flap deflection, if the element has a flap.
+    flap_state: Option<usize>,
 }
 
 impl PetersAirloads {
     /// The airloads on element `element` (whose constants, unknowns and end nodes are given).
+    /// `flap_state` is the index of the control state that sets the deflection of the element's
+    /// flap (required if `aero.flap` is set, ignored otherwise).
     pub fn new(
         element: usize,
         constants: ElementConstants,
         aero: AeroConstants,
         block: ElementBlock,
         nodes: [NodeBlock; 2],
+        flap_state: Option<usize>,
     ) -> Self {
+        let flap_state = flap_state.filter(|_| aero.flap.is_some());
         Self {
             element,
             constants,
@@ -44,6 +50,7 @@ impl PetersAirloads {
             block,
             nodes,
             inflow: 0..0,
+            flap_state,
         }
     }
 
@@ -83,6 +90,7 @@ impl Component for PetersAirloads {
         x.gather_into(self.inflow.start, lambda);
         xdot.gather_into(self.inflow.start, lambdadot);
         let mut eq = [T::zero(); 12];
+        let delta = self.flap_state.map_or(T::zero(), |i| x.get(i));
         airloads::residual(
             &self.constants,
             &self.aero,
@@ -92,6 +100,7 @@ impl Component for PetersAirloads {
             &xde,
             lambda,
             lambdadot,
+            delta,
             &mut eq,
             inflow_rows,
         );
@@ -123,6 +132,7 @@ impl Component for PetersAirloads {
             &xe,
             &xde,
             &lambda[..nl],
+            self.flap_state.map_or(0.0, |i| x.get(i)),
             &mut aj,
         );
         let ph = var::P..var::P + 6;
@@ -137,6 +147,9 @@ impl Component for PetersAirloads {
             }
             for j in 0..nl {
                 jac.dx(row, lo + j, aj.eq_lambda[(i, j)]);
+            }
+            if let Some(d) = self.flap_state {
+                jac.dx(row, d, aj.eq_delta[i]);
             }
         }
         for i in 0..nl {

@@ -37,7 +37,7 @@ fn factorial(k: usize) -> f64 {
 impl InflowMatrices {
     /// Matrices of eq. (5.8) for `n >= 1` states.
     pub fn new(n: usize) -> Self {
-        assert!(n >= 1, "the Peters model needs at least one inflow state");
+        // n = 0: no inflow states, quasi-steady airloads (λ0 = 0).
         let b = DVector::from_fn(n, |i, _| {
             let k = i + 1;
             if k < n {
@@ -51,7 +51,9 @@ impl InflowMatrices {
         });
         let c = DVector::from_fn(n, |i, _| 2.0 / (i + 1) as f64);
         let mut d = DVector::zeros(n);
-        d[0] = 0.5;
+        if n > 0 {
+            d[0] = 0.5;
+        }
         let dm = DMatrix::from_fn(n, n, |i, j| {
             let k = (i + 1) as f64;
             if i == j + 1 {

@@ -2,6 +2,7 @@
 //! speed with flutter and divergence detection, the paper's studies (frequency tables, flutter
 //! against deflection, parametric flutter cases), and the reports users and bindings read.
 
+pub mod flight;
 pub mod flutter;
 pub mod report;
 pub mod study;

@@ -14,21 +14,33 @@
 //!   spacing, each element is the straight chord between two of them, its length is the arc
 //!   length / elements and its frame is the exact frame at its mid arc length.
 //! * Element midpoints are the midpoints of the straight elements (mean of the two nodes).
+//! * Every section's stiffness is multiplied by `[structure] stiffness_factor`.
+//! * `[controls.NAME]` become [`Control`]s in name order; a flap sets [`Airfoil::flap`] on every
+//!   element of its members (none on a member whose airloads are off).
+//! * A model with no clamped point flies free: it needs an enabled `[trim]` (three controls and
+//!   a reference point), a `[flight]` speed and zero root angle of attack, and its members must
+//!   form one connected structure (theory.md §4.2).
+//!
+//! [`Airfoil::flap`]: crate::model::Airfoil::flap
 
 use std::collections::BTreeMap;
 
 use nalgebra::{Matrix3, Vector3};
 
 use super::de::child;
-use super::schema::{Deck, LumpedInertia, MemberInput, SuctionUpwashSetting, SupportKind};
+use super::schema::{
+    ControlInput, ControlKindInput, Deck, LumpedInertia, MemberInput, SuctionUpwashSetting,
+    SupportKind,
+};
 use super::validate::limits::{
-    GYRATION_RANGE, MAX_CURVATURE, MAX_ELEMENTS_PER_MEMBER, MAX_LENGTH, MAX_LOAD,
-    MAX_LUMPED_INERTIA, MAX_LUMPED_MASS,
+    GYRATION_RANGE, MAX_CURVATURE, MAX_ELEMENTS_PER_MEMBER, MAX_FLAP_COEFFICIENT, MAX_LENGTH,
+    MAX_LOAD, MAX_LUMPED_INERTIA, MAX_LUMPED_MASS, MIN_AIRSPEED,
 };
 use super::validate::{bounded, bounded3, direction, finite3, positive};
 use super::{sections, validate, FieldError};
 use crate::model::{
-    DistributedLoad, Element, FrameMotion, LumpedMass, Member, Model, Node, PointLoad, Support,
+    Control, ControlKind, DistributedLoad, Element, Flap, FrameMotion, LumpedMass, Member, Model,
+    Node, PointLoad, Support, Trim,
 };
 
 /// Smallest |sin| of the angle between the b2 reference and b1 that is not "parallel".
@@ -48,7 +60,12 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
         mesh.add_member(deck, name, member)?;
     }
     mesh.apply_supports(deck)?;
-    mesh.check_boundary_conditions()?;
+    let free_flight = deck.trim.as_ref().is_some_and(|t| t.enabled);
+    if free_flight {
+        mesh.check_free_structure()?;
+    } else {
+        mesh.check_boundary_conditions(deck.trim.is_some())?;
+    }
     mesh.check_axial_redundancy(deck)?;
 
     let mut point_loads = Vec::with_capacity(deck.point_loads.len());
@@ -113,6 +130,14 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
         });
     }
 
+    let mut controls = Vec::with_capacity(deck.controls.len());
+    let mut flap_of: BTreeMap<&str, &str> = BTreeMap::new();
+    for (index, (name, input)) in deck.controls.iter().enumerate() {
+        controls.push(mesh.control(deck, index, name, input, &mut flap_of)?);
+    }
+    // Before the flight condition: a free aircraft without [flight] is told so by the trim.
+    let trim = trim(deck, &mesh, &controls)?;
+
     let gravity = match &deck.gravity {
         Some(g) if g.enabled => {
             let d = Vector3::from(g.direction);
@@ -141,11 +166,17 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
                     "give the flight speed either in [flight] or as [frame] velocity, not both",
                 ));
             }
-            // The structure flies forward along a2 through still air (theory.md §4.1, §6).
-            frame.velocity = Vector3::new(0.0, u, 0.0);
+            // The structure flies forward along a2 through still air (theory.md §4.1, §6),
+            // climbing at the flight-path angle γ: v_a = U (0, cos γ, sin γ) (§4.2).
+            let (sin, cos) = flight.flight_path_deg.to_radians().sin_cos();
+            frame.velocity = Vector3::new(0.0, u * cos, u * sin);
         }
     }
-    if let Some((name, _)) = deck.members.iter().find(|(_, m)| m.aero.is_some()) {
+    if let Some((name, _)) = deck
+        .members
+        .iter()
+        .find(|(_, m)| m.aero.is_some_and(|a| a.enabled))
+    {
         if air_density <= 0.0 {
             return Err(FieldError::new(
                 format!("members.{name}.aero"),
@@ -165,13 +196,148 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
         gravity,
         frame,
         air_density,
-        controls: Vec::new(),
-        trim: None,
+        controls,
+        trim,
     };
     if let Some(flight) = &deck.flight {
-        model.pitch_about_a1(flight.root_aoa_deg.to_radians());
+        let angle = flight.root_aoa_deg.to_radians();
+        model.pitch_about_a1(angle);
+        // The force directions are a-components of the undeformed structure, which has just
+        // been pitched with everything else.
+        let (s, c) = angle.sin_cos();
+        let r = Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c);
+        for control in &mut model.controls {
+            if let ControlKind::Force { direction, .. } = &mut control.kind {
+                *direction = r * *direction;
+            }
+        }
     }
     Ok(model)
+}
+
+/// The trim of a free-flying model from `[trim]`, with the flight condition it needs; `None`
+/// without `[trim]` or with `enabled = false` (whose names are still checked).
+fn trim(deck: &Deck, mesh: &Mesh, controls: &[Control]) -> Result<Option<Trim>, FieldError> {
+    let Some(t) = &deck.trim else {
+        return Ok(None);
+    };
+    let reference_node = mesh.point_node(deck, "trim.reference", &t.reference)?;
+    if t.controls.len() != 3 {
+        let n = t.controls.len();
+        let what = if n > 3 {
+            "a trim with more unknowns than conditions"
+        } else {
+            "a trim with fewer unknowns than conditions"
+        };
+        return Err(FieldError::new(
+            "trim.controls",
+            format!(
+                "{what}: a trim needs exactly 3 controls (got {n}); holding the reference point \
+                 fixes the free structure's three translations, which leaves the three \
+                 total-force balances (fore-aft, vertical, lateral) to three controls, e.g. \
+                 [\"thrust\", \"elevator\", \"side_force\"] (theory §4.2)"
+            ),
+        ));
+    }
+    let mut indices = Vec::with_capacity(3);
+    for (i, name) in t.controls.iter().enumerate() {
+        let field = format!("trim.controls[{i}]");
+        let index = controls
+            .iter()
+            .position(|c| &c.name == name)
+            .ok_or_else(|| {
+                FieldError::new(
+                    &field,
+                    format!(
+                        "unknown control `{name}`; [controls] defines {}",
+                        list(deck.controls.keys())
+                    ),
+                )
+            })?;
+        if indices.contains(&index) {
+            return Err(FieldError::new(
+                field,
+                format!("control `{name}` is listed twice; the trim needs 3 different controls"),
+            ));
+        }
+        indices.push(index);
+    }
+    if !t.enabled {
+        return Ok(None);
+    }
+    for (i, &index) in indices.iter().enumerate() {
+        let control = &controls[index];
+        let acts = match control.kind {
+            ControlKind::Flap => mesh.elements.iter().any(|e| {
+                e.aero
+                    .as_ref()
+                    .and_then(|a| a.flap.as_ref())
+                    .is_some_and(|f| f.control == index)
+            }),
+            ControlKind::Force { .. } => true,
+        };
+        if !acts {
+            return Err(FieldError::new(
+                format!("trim.controls[{i}]"),
+                format!(
+                    "flap `{}` acts on no lifting element (the airloads of its members are off), \
+                     so the trim cannot use it: switch the airloads of its members back on or \
+                     trim with another control",
+                    control.name
+                ),
+            ));
+        }
+    }
+    let Some(flight) = &deck.flight else {
+        return Err(FieldError::new(
+            "flight",
+            "a free aircraft without flight condition: a trimmed (free-flying) model needs a \
+             [flight] table with the flight speed [m/s] and the air density (or altitude)",
+        ));
+    };
+    match flight.speed {
+        Some(u) if u >= MIN_AIRSPEED => {}
+        Some(u) => {
+            return Err(FieldError::new(
+                "flight.speed",
+                format!(
+                    "{u} m/s is below {MIN_AIRSPEED} m/s: a free aircraft is trimmed in flight, \
+                     at a flight speed [m/s, forward along a2]"
+                ),
+            ))
+        }
+        None => {
+            return Err(FieldError::new(
+                "flight.speed",
+                format!(
+                    "required: a free aircraft is trimmed in flight, at a flight speed of at \
+                     least {MIN_AIRSPEED} m/s [forward along a2]"
+                ),
+            ))
+        }
+    }
+    if flight.root_aoa_deg != 0.0 {
+        return Err(FieldError::new(
+            "flight.root_aoa_deg",
+            format!(
+                "must be 0 for a trimmed (free-flying) model (got {}): the trim finds the \
+                 attitude, so the angle of attack is an output; remove it (the flight path is \
+                 set by flight_path_deg)",
+                flight.root_aoa_deg
+            ),
+        ));
+    }
+    if deck.frame.is_some_and(|f| f.angular_velocity != [0.0; 3]) {
+        return Err(FieldError::new(
+            "frame.angular_velocity",
+            "must be zero for a trimmed (free-flying) model: its frame a translates with the \
+             flight velocity and does not rotate (theory §4.2)",
+        ));
+    }
+    Ok(Some(Trim {
+        reference_node,
+        controls: indices,
+    }))
 }
 
 /// The mesh under construction.
@@ -248,24 +414,28 @@ impl Mesh {
         bounded3(&field("curvature"), &member.curvature, MAX_CURVATURE, "1/m")?;
         let inertia = sections::inertia(&field("section"), &member.section, member.aero.as_ref())?;
         let section = sections::build(&field("section"), &member.section, &inertia)?;
-        let airfoil = member.aero.as_ref().map(|a| crate::model::Airfoil {
-            chord: a.chord,
-            reference_axis: a.reference_axis,
-            aerodynamic_centre: a.aerodynamic_centre,
-            lift_slope: a.lift_slope,
-            cl0: a.cl0,
-            cd0: a.cd0,
-            cm0: a.cm0,
-            inflow_states: a.inflow_states,
-            suction_efficiency: a.suction_efficiency,
-            suction_upwash: match a.suction_upwash {
-                SuctionUpwashSetting::MidChord => crate::model::SuctionUpwash::MidChord,
-                SuctionUpwashSetting::ThreeQuarterChord => {
-                    crate::model::SuctionUpwash::ThreeQuarterChord
-                }
-            },
-            flap: None,
-        });
+        let section = sections::scaled(section, deck.structure.stiffness_factor)?;
+        let airfoil = member
+            .aero
+            .filter(|a| a.enabled)
+            .map(|a| crate::model::Airfoil {
+                chord: a.chord,
+                reference_axis: a.reference_axis,
+                aerodynamic_centre: a.aerodynamic_centre,
+                lift_slope: a.lift_slope,
+                cl0: a.cl0,
+                cd0: a.cd0,
+                cm0: a.cm0,
+                inflow_states: a.inflow_states,
+                suction_efficiency: a.suction_efficiency,
+                suction_upwash: match a.suction_upwash {
+                    SuctionUpwashSetting::MidChord => crate::model::SuctionUpwash::MidChord,
+                    SuctionUpwashSetting::ThreeQuarterChord => {
+                        crate::model::SuctionUpwash::ThreeQuarterChord
+                    }
+                },
+                flap: None,
+            });
 
         let k = Vector3::from(member.curvature);
         let geometry = if k.y != 0.0 || k.z != 0.0 {
@@ -362,9 +532,9 @@ impl Mesh {
         Ok(())
     }
 
-    /// Every group of connected members needs a clamped point (theory.md §3.5), otherwise the
-    /// static problem has rigid-body freedoms and a singular Jacobian.
-    fn check_boundary_conditions(&self) -> Result<(), FieldError> {
+    /// The connected groups of members (joined through shared nodes): for each member, the
+    /// index of a representative member of its group.
+    fn groups(&self) -> Vec<usize> {
         let n = self.members.len();
         let mut parent: Vec<usize> = (0..n).collect();
         fn root(parent: &mut [usize], mut i: usize) -> usize {
@@ -386,40 +556,256 @@ impl Mesh {
                 }
             }
         }
+        (0..n).map(|m| root(&mut parent, m)).collect()
+    }
+
+    /// Every group of connected members needs a clamped point (theory.md §3.5), otherwise the
+    /// static problem has rigid-body freedoms and a singular Jacobian (unless the model flies
+    /// free with a `[trim]`, see [`Mesh::check_free_structure`]). `trim_disabled`: the deck has
+    /// a `[trim]` with `enabled = false`.
+    fn check_boundary_conditions(&self, trim_disabled: bool) -> Result<(), FieldError> {
+        let group = self.groups();
+        let n = self.members.len();
         let mut clamped = vec![false; n];
-        for (node, m) in owner.iter().enumerate() {
-            if let (Some(m), Support::Clamped) = (m, self.nodes[node].support) {
-                let r = root(&mut parent, *m);
-                clamped[r] = true;
+        for (m, member) in self.members.iter().enumerate() {
+            if member
+                .nodes
+                .iter()
+                .any(|&node| self.nodes[node].support == Support::Clamped)
+            {
+                clamped[group[m]] = true;
             }
         }
+        let none_clamped = !clamped.iter().any(|&c| c);
         for m in 0..n {
-            let r = root(&mut parent, m);
+            let r = group[m];
             if clamped[r] {
                 continue;
             }
-            let group: Vec<&str> = (0..n)
-                .filter(|&other| root(&mut parent, other) == r)
+            let members: Vec<&str> = (0..n)
+                .filter(|&other| group[other] == r)
                 .map(|other| self.members[other].name.as_str())
                 .collect();
             let name = &self.members[m].name;
-            let what = if group.len() == 1 {
+            let what = if members.len() == 1 {
                 "none of its points is clamped and it is not connected to another member".to_owned()
             } else {
                 format!(
                     "none of the points of its connected group of members ({}) is clamped",
-                    group.join(", ")
+                    members.join(", ")
                 )
+            };
+            let free_flight = match (none_clamped, trim_disabled) {
+                (false, _) => "",
+                (true, false) => {
+                    "; or, for a free-flying aircraft, add a [trim] table (three trim controls \
+                     and a reference point) and a [flight] speed"
+                }
+                (true, true) => "; or, to fly it free, set trim.enabled = true",
             };
             return Err(FieldError::new(
                 child("members", name),
                 format!(
                     "member {name} has no boundary condition: {what}, so it could move as a rigid \
-                     body; clamp a point under [supports], e.g. `root = \"clamped\"`"
+                     body; clamp a point under [supports], e.g. `root = \"clamped\"`{free_flight}"
                 ),
             ));
         }
         Ok(())
+    }
+
+    /// A free-flying (trimmed) model: no clamped point (a clamped structure has no rigid-body
+    /// motion to trim), and one connected structure (the trim holds one reference point; a
+    /// separate piece would float).
+    fn check_free_structure(&self) -> Result<(), FieldError> {
+        if let Some(node) = self.nodes.iter().find(|n| n.support == Support::Clamped) {
+            let point = node.name.as_deref().unwrap_or("?");
+            return Err(FieldError::new(
+                "trim",
+                format!(
+                    "a trim is for a free-flying model, but point `{point}` is clamped \
+                     (supports.{point}): a clamped structure has no rigid-body motion to trim; \
+                     release the support, or set trim.enabled = false"
+                ),
+            ));
+        }
+        let group = self.groups();
+        if let Some(m) = (0..self.members.len()).find(|&m| group[m] != group[0]) {
+            let connected: Vec<&str> = (0..self.members.len())
+                .filter(|&other| group[other] == group[0])
+                .map(|other| self.members[other].name.as_str())
+                .collect();
+            let name = &self.members[m].name;
+            return Err(FieldError::new(
+                child("members", name),
+                format!(
+                    "member {name} is not connected to members {}: a free-flying (trimmed) model \
+                     must be one connected structure; join it through a shared point",
+                    connected.join(", ")
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The control `name` (index `index` in name order) from its `[controls.NAME]` table; a
+    /// flap is set on the elements of its members. `flap_of` records which control's flap each
+    /// member carries.
+    fn control<'d>(
+        &mut self,
+        deck: &'d Deck,
+        index: usize,
+        name: &'d str,
+        input: &'d ControlInput,
+        flap_of: &mut BTreeMap<&'d str, &'d str>,
+    ) -> Result<Control, FieldError> {
+        let prefix = child("controls", name);
+        let field = |k: &str| child(&prefix, k);
+        let not_for = |fields: &[(&str, bool)], kind: &str, uses: &str| match fields
+            .iter()
+            .find(|(_, present)| *present)
+        {
+            Some((key, _)) => Err(FieldError::new(
+                field(key),
+                format!("not used by a `kind = \"{kind}\"` control, which takes {uses}"),
+            )),
+            None => Ok(()),
+        };
+        let required = |key: &str, what: &str| {
+            FieldError::new(field(key), format!("required field is missing: {what}"))
+        };
+        let kind = match input.kind {
+            ControlKindInput::Flap => {
+                not_for(
+                    &[
+                        ("point", input.point.is_some()),
+                        ("direction", input.direction.is_some()),
+                        ("follower", input.follower.is_some()),
+                    ],
+                    "flap",
+                    "members, cl_delta, cm_delta and cd_delta",
+                )?;
+                let coefficient = |key: &str, value: Option<f64>| {
+                    let v = value.ok_or_else(|| {
+                        required(
+                            key,
+                            "a flap needs cl_delta, cm_delta and cd_delta [1/rad] (the lift, \
+                             moment and drag increments per radian of deflection)",
+                        )
+                    })?;
+                    bounded(&field(key), v, MAX_FLAP_COEFFICIENT, "1/rad")?;
+                    Ok::<f64, FieldError>(v)
+                };
+                let flap = Flap {
+                    control: index,
+                    cl_delta: coefficient("cl_delta", input.cl_delta)?,
+                    cm_delta: coefficient("cm_delta", input.cm_delta)?,
+                    cd_delta: coefficient("cd_delta", input.cd_delta)?,
+                };
+                if flap.cd_delta < 0.0 {
+                    return Err(FieldError::new(
+                        field("cd_delta"),
+                        format!(
+                            "must be zero or positive (got {}): the drag grows with |deflection|",
+                            flap.cd_delta
+                        ),
+                    ));
+                }
+                let members = input.members.as_ref().ok_or_else(|| {
+                    required(
+                        "members",
+                        "the lifting members whose elements carry the flap",
+                    )
+                })?;
+                if members.is_empty() {
+                    return Err(FieldError::new(
+                        field("members"),
+                        "a flap needs at least one member",
+                    ));
+                }
+                for (i, member) in members.iter().enumerate() {
+                    let f = format!("{}[{i}]", field("members"));
+                    let Some(member_input) = deck.members.get(member) else {
+                        return Err(FieldError::new(
+                            f,
+                            format!(
+                                "unknown member `{member}`; the deck defines {}",
+                                list(deck.members.keys())
+                            ),
+                        ));
+                    };
+                    let Some(aero) = &member_input.aero else {
+                        return Err(FieldError::new(
+                            f,
+                            format!(
+                                "member `{member}` has no [members.{member}.aero] table: a flap \
+                                 needs a lifting member"
+                            ),
+                        ));
+                    };
+                    if let Some(other) = flap_of.insert(member.as_str(), name) {
+                        let message = if other == name {
+                            format!("member `{member}` is listed twice")
+                        } else {
+                            format!(
+                                "member `{member}` already carries the flap of control \
+                                 `{other}`; a member takes at most one flap"
+                            )
+                        };
+                        return Err(FieldError::new(f, message));
+                    }
+                    // Airloads off: the member has no airfoil, so the flap is inert there.
+                    if !aero.enabled {
+                        continue;
+                    }
+                    let range = self
+                        .members
+                        .iter()
+                        .find(|m| &m.name == member)
+                        .map(|m| m.elements.clone())
+                        .unwrap_or_default();
+                    for element in &mut self.elements[range] {
+                        if let Some(airfoil) = &mut element.aero {
+                            airfoil.flap = Some(flap.clone());
+                        }
+                    }
+                }
+                ControlKind::Flap
+            }
+            ControlKindInput::Force => {
+                not_for(
+                    &[
+                        ("members", input.members.is_some()),
+                        ("cl_delta", input.cl_delta.is_some()),
+                        ("cm_delta", input.cm_delta.is_some()),
+                        ("cd_delta", input.cd_delta.is_some()),
+                    ],
+                    "force",
+                    "point, direction and follower",
+                )?;
+                let point = input
+                    .point
+                    .as_ref()
+                    .ok_or_else(|| required("point", "the key point the force acts at"))?;
+                let node = self.point_node(deck, &field("point"), point)?;
+                let d = input.direction.ok_or_else(|| {
+                    required(
+                        "direction",
+                        "the direction of the force, a-components, e.g. [0, 1, 0] (forward)",
+                    )
+                })?;
+                direction(&field("direction"), &d)?;
+                ControlKind::Force {
+                    node,
+                    direction: Vector3::from(d).normalize(),
+                    follower: input.follower.unwrap_or(false),
+                }
+            }
+        };
+        Ok(Control {
+            name: name.to_owned(),
+            kind,
+        })
     }
 }
 

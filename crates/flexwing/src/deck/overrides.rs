@@ -30,11 +30,23 @@ const TOP_LEVEL_KEYS: &[&str] = &[
     "frame",
     "solver",
     "flight",
+    "structure",
+    "controls",
+    "trim",
 ];
 
 /// Optional top-level tables that an override may create.
 const CREATABLE_TABLES: &[&str] = &[
-    "points", "supports", "members", "gravity", "frame", "solver", "flight",
+    "points",
+    "supports",
+    "members",
+    "gravity",
+    "frame",
+    "solver",
+    "flight",
+    "structure",
+    "controls",
+    "trim",
 ];
 
 /// Optional top-level arrays of tables that an override may create (by appending entry 0).

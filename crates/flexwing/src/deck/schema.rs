@@ -15,8 +15,9 @@ use serde::Deserialize;
 /// A deserialized deck. Build one with [`super::parse_str`] or [`super::load_file`], which also
 /// validate it; [`Deck::to_model`](super::Deck::to_model) turns it into a mesh.
 ///
-/// Tables keyed by name (`points`, `supports`, `members`) are kept in name order, so members
-/// and their nodes are numbered alphabetically by member name.
+/// Tables keyed by name (`points`, `supports`, `members`, `controls`) are kept in name order, so
+/// members and their nodes are numbered alphabetically by member name, and the controls
+/// ([`crate::model::Model::controls`]) are in alphabetical order of their names.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a deck (a TOML document)")]
 pub struct Deck {
@@ -53,6 +54,15 @@ pub struct Deck {
     /// Flight condition (optional): air density, flight speed along a2 and root angle of attack.
     #[serde(default)]
     pub flight: Option<FlightSettings>,
+    /// Settings that apply to the whole structure (default: all defaults).
+    #[serde(default)]
+    pub structure: StructureSettings,
+    /// Control inputs by name: flaps and forces (default: none).
+    #[serde(default)]
+    pub controls: BTreeMap<String, ControlInput>,
+    /// Trim of a free-flying model (default: none; required when no point is clamped).
+    #[serde(default)]
+    pub trim: Option<TrimInput>,
     /// Name the deck was loaded from, used in error messages.
     #[serde(skip)]
     pub(crate) file_name: String,
@@ -91,7 +101,7 @@ pub struct MemberInput {
     pub length: Option<f64>,
     /// Cross-section properties, constant along the member.
     pub section: SectionInput,
-    /// Airfoil data for a lifting member (optional): air density, flight speed along a2 and root angle of attack.
+    /// Airfoil data for a lifting member (optional; `enabled = false` switches its airloads off).
     #[serde(default)]
     pub aero: Option<AeroSettings>,
 }
@@ -160,15 +170,15 @@ pub struct SectionInput {
     /// Shear stiffness GA3 [N] or "rigid" (shorthand; default rigid).
     #[serde(rename = "GA3", default)]
     pub ga3: Option<Rigidity>,
-    /// Torsional stiffness GJ [N m^2] (shorthand; required there).
+    /// Torsional stiffness GJ [N m^2] or "rigid" (shorthand; required there).
     #[serde(rename = "GJ", default)]
-    pub gj: Option<f64>,
-    /// Flatwise bending stiffness EI2, about b2 [N m^2] (shorthand; required there).
+    pub gj: Option<Rigidity>,
+    /// Flatwise bending stiffness EI2, about b2 [N m^2] or "rigid" (shorthand; required there).
     #[serde(rename = "EI2", default)]
-    pub ei2: Option<f64>,
-    /// Edgewise bending stiffness EI3, about b3 [N m^2] (shorthand; required there).
+    pub ei2: Option<Rigidity>,
+    /// Edgewise bending stiffness EI3, about b3 [N m^2] or "rigid" (shorthand; required there).
     #[serde(rename = "EI3", default)]
-    pub ei3: Option<f64>,
+    pub ei3: Option<Rigidity>,
     /// Torsion/edgewise coupling on the flexibility, |psi| < 1 (shorthand; default 0).
     #[serde(default)]
     pub psi: Option<f64>,
@@ -217,6 +227,11 @@ pub enum InertiaAxis {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a [members.NAME.aero] table")]
 pub struct AeroSettings {
+    /// Whether the member carries airloads (default true). `false` keeps the table (its chord
+    /// and reference axis still place a `cg_chord`) but the member's elements get no airfoil,
+    /// and any flap on them is inert.
+    #[serde(default = "default_true")]
+    pub enabled: bool,
     /// Chord [m].
     pub chord: f64,
     /// Beam reference axis, fraction of chord aft of the leading edge (default 0.5).
@@ -257,6 +272,10 @@ pub enum SuctionUpwashSetting {
     #[default]
     MidChord,
     ThreeQuarterChord,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 fn default_suction() -> f64 {
@@ -489,7 +508,85 @@ pub struct FlightSettings {
     /// Altitude [m].
     #[serde(default)]
     pub altitude: Option<f64>,
-    /// Root angle of attack [deg] (default 0).
+    /// Root angle of attack [deg] (default 0). Must be 0 for a trimmed (free-flying) model,
+    /// whose attitude the trim finds.
     #[serde(default)]
     pub root_aoa_deg: f64,
+    /// Flight-path angle γ [deg], positive climbing (default 0): frame a moves at
+    /// speed·(0, cos γ, sin γ) (theory.md §4.2).
+    #[serde(default)]
+    pub flight_path_deg: f64,
+}
+
+/// `[structure]`: settings that apply to every member.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default, expecting = "a [structure] table")]
+pub struct StructureSettings {
+    /// Factor on every section stiffness (every flexibility is divided by it; rigid directions
+    /// stay rigid), default 1. E.g. 5 for a stiffened aircraft, 1e4 for a nearly rigid one.
+    pub stiffness_factor: f64,
+}
+
+impl Default for StructureSettings {
+    fn default() -> Self {
+        Self {
+            stiffness_factor: 1.0,
+        }
+    }
+}
+
+/// Deck spelling of what a control moves (`kind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControlKindInput {
+    /// A trailing-edge flap on the elements of some lifting members; value = deflection [rad].
+    Flap,
+    /// A concentrated force at a key point; value = its magnitude [N].
+    Force,
+}
+
+/// `[controls.NAME]`: one control input. Which fields apply depends on `kind`: a flap takes
+/// `members`, `cl_delta`, `cm_delta`, `cd_delta` (all required); a force takes `point`,
+/// `direction` (required) and `follower` (default false). A field of the other kind is an error.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a [controls.NAME] table")]
+pub struct ControlInput {
+    /// What the control moves: "flap" or "force".
+    pub kind: ControlKindInput,
+    /// Flap: the lifting members whose every element carries this flap.
+    #[serde(default)]
+    pub members: Option<Vec<String>>,
+    /// Flap: lift increment per radian of deflection [1/rad].
+    #[serde(default)]
+    pub cl_delta: Option<f64>,
+    /// Flap: moment increment (about the aerodynamic centre, nose up) per radian [1/rad].
+    #[serde(default)]
+    pub cm_delta: Option<f64>,
+    /// Flap: drag increment per radian of |deflection| [1/rad], at least 0.
+    #[serde(default)]
+    pub cd_delta: Option<f64>,
+    /// Force: the key point it acts at.
+    #[serde(default)]
+    pub point: Option<String>,
+    /// Force: its direction, a-components of the undeformed structure (normalised).
+    #[serde(default)]
+    pub direction: Option<[f64; 3]>,
+    /// Force: whether it turns with the node (follower, e.g. thrust) or keeps its direction in
+    /// frame a (dead; default).
+    #[serde(default)]
+    pub follower: Option<bool>,
+}
+
+/// `[trim]`: the trim of a free-flying model (theory.md §4.2).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a [trim] table")]
+pub struct TrimInput {
+    /// Whether the model is trimmed (default true); `false` lets a clamped variant of a free
+    /// aircraft come from the same deck (`--set supports.root=clamped --set trim.enabled=false`).
+    #[serde(default = "default_true")]
+    pub enabled: bool,
+    /// Key point whose displacement the trim holds at zero.
+    pub reference: String,
+    /// The three controls that are trim unknowns (names of `[controls.NAME]`).
+    pub controls: Vec<String>,
 }

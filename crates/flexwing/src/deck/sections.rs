@@ -142,9 +142,9 @@ pub(crate) fn build(
         ("EA", s.ea.and_then(Rigidity::value)),
         ("GA2", s.ga2.and_then(Rigidity::value)),
         ("GA3", s.ga3.and_then(Rigidity::value)),
-        ("GJ", s.gj),
-        ("EI2", s.ei2),
-        ("EI3", s.ei3),
+        ("GJ", s.gj.and_then(Rigidity::value)),
+        ("EI2", s.ei2.and_then(Rigidity::value)),
+        ("EI3", s.ei3.and_then(Rigidity::value)),
     ] {
         if let Some(v) = v {
             if v.is_finite() && v > 0.0 {
@@ -204,28 +204,69 @@ pub(crate) fn build(
             Ok(section)
         }
         (None, None) => {
-            let required = |v: Option<f64>, key: &str| {
+            let required = |v: Option<Rigidity>, key: &str| {
                 v.ok_or_else(|| {
                     FieldError::new(
                         field(key),
                         "required field is missing (the stiffness shorthand needs GJ, EI2 and \
-                         EI3; or give a 6x6 `stiffness` or `compliance` matrix)",
+                         EI3, each a number or \"rigid\"; or give a 6x6 `stiffness` or \
+                         `compliance` matrix)",
                     )
                 })
             };
+            let (gj, ei2, ei3) = (
+                required(s.gj, "GJ")?,
+                required(s.ei2, "EI2")?,
+                required(s.ei3, "EI3")?,
+            );
+            let psi = s.psi.unwrap_or(0.0);
+            if psi != 0.0 && (gj == Rigidity::Rigid || ei3 == Rigidity::Rigid) {
+                return Err(FieldError::new(
+                    field("psi"),
+                    format!(
+                        "psi = {psi} couples torsion and edgewise bending, but GJ or EI3 is \
+                         \"rigid\"; give both a finite value or set psi = 0"
+                    ),
+                ));
+            }
+            // `Stiffness` has no rigid GJ, EI2, EI3: build with a placeholder of 1 and zero the
+            // row and column of each rigid direction afterwards (a principal submatrix of a
+            // positive semi-definite matrix bordered by zeros stays semi-definite).
+            let placeholder = |r: Rigidity| r.value().unwrap_or(1.0);
             let stiffness = Stiffness {
                 ea: s.ea.and_then(Rigidity::value),
                 ga2: s.ga2.and_then(Rigidity::value),
                 ga3: s.ga3.and_then(Rigidity::value),
-                gj: required(s.gj, "GJ")?,
-                ei2: required(s.ei2, "EI2")?,
-                ei3: required(s.ei3, "EI3")?,
-                psi: s.psi.unwrap_or(0.0),
+                gj: placeholder(gj),
+                ei2: placeholder(ei2),
+                ei3: placeholder(ei3),
+                psi,
             };
-            Section::from_properties(&stiffness, &inertia)
-                .map_err(|e| section_error(prefix, None, e))
+            let mut section = Section::from_properties(&stiffness, &inertia)
+                .map_err(|e| section_error(prefix, None, e))?;
+            for (i, r) in [(3, gj), (4, ei2), (5, ei3)] {
+                if r == Rigidity::Rigid {
+                    for j in 0..6 {
+                        section.compliance[(i, j)] = 0.0;
+                        section.compliance[(j, i)] = 0.0;
+                    }
+                }
+            }
+            Ok(section)
         }
     }
+}
+
+/// The section with every stiffness multiplied by `factor` (`[structure] stiffness_factor`): the
+/// flexibility divided by it, so rigid (zero) entries stay rigid. The scaled flexibility is
+/// checked against [`MAX_FLEXIBILITY`], naming the factor.
+pub(crate) fn scaled(mut section: Section, factor: f64) -> Result<Section, FieldError> {
+    if factor == 1.0 {
+        return Ok(section);
+    }
+    section.compliance /= factor;
+    flexibility_bounded("structure.stiffness_factor", &section)?;
+    Ok(section)
 }
 
 /// Every flexibility entry finite and at most [`MAX_FLEXIBILITY`] (a stiffness matrix with a
@@ -331,7 +372,7 @@ pub struct SectionInertias {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SectionStiffness {
-    /// The shorthand; `None` for EA, GA2, GA3 means rigid.
+    /// The shorthand; `None` means rigid.
     Shorthand {
         /// Axial stiffness EA [N] (`None`: rigid).
         #[serde(rename = "EA")]
@@ -342,15 +383,15 @@ pub enum SectionStiffness {
         /// Shear stiffness GA3 [N] (`None`: rigid).
         #[serde(rename = "GA3")]
         ga3: Option<f64>,
-        /// Torsional stiffness GJ [N m^2].
+        /// Torsional stiffness GJ [N m^2] (`None`: rigid).
         #[serde(rename = "GJ")]
-        gj: f64,
-        /// Flatwise bending stiffness EI2 [N m^2].
+        gj: Option<f64>,
+        /// Flatwise bending stiffness EI2 [N m^2] (`None`: rigid).
         #[serde(rename = "EI2")]
-        ei2: f64,
-        /// Edgewise bending stiffness EI3 [N m^2].
+        ei2: Option<f64>,
+        /// Edgewise bending stiffness EI3 [N m^2] (`None`: rigid).
         #[serde(rename = "EI3")]
-        ei3: f64,
+        ei3: Option<f64>,
         /// Torsion/edgewise coupling on the flexibility.
         psi: f64,
     },
@@ -407,9 +448,9 @@ pub(crate) fn summary(
             ea: s.ea.and_then(Rigidity::value),
             ga2: s.ga2.and_then(Rigidity::value),
             ga3: s.ga3.and_then(Rigidity::value),
-            gj: s.gj.unwrap_or(f64::NAN),
-            ei2: s.ei2.unwrap_or(f64::NAN),
-            ei3: s.ei3.unwrap_or(f64::NAN),
+            gj: s.gj.and_then(Rigidity::value),
+            ei2: s.ei2.and_then(Rigidity::value),
+            ei3: s.ei3.and_then(Rigidity::value),
             psi: s.psi.unwrap_or(0.0),
         },
     };

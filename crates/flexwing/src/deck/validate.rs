@@ -2,7 +2,9 @@
 //! solver, flight and airfoil settings, sizes. Each check names the field it is about.
 
 use super::de::child;
-use super::schema::{AeroSettings, Deck, FlightSettings, FrameInput, GravityInput, SolverSettings};
+use super::schema::{
+    AeroSettings, Deck, FlightSettings, FrameInput, GravityInput, SolverSettings, StructureSettings,
+};
 use super::FieldError;
 
 /// Limits on deck values and sizes (documented in `docs/deck.md`, "Limits").
@@ -69,6 +71,12 @@ pub mod limits {
     pub const MAX_STEP_HALVINGS: usize = 50;
     /// Loosest Newton tolerance on the scaled residual: a looser one accepts unconverged states.
     pub const MAX_TOLERANCE: f64 = 1e-3;
+    /// Range of `[structure] stiffness_factor`: from a structure a million times softer to one
+    /// 1e12 times stiffer (the "rigid" aircraft of theory.md §10.2 uses 1e4).
+    pub const STIFFNESS_FACTOR_RANGE: (f64, f64) = (1e-6, 1e12);
+    /// Largest |cl_delta|, |cm_delta|, cd_delta of a flap [1/rad] (as for the lift slope;
+    /// thin-airfoil theory gives cl_delta of about 3.8 for a 25 % chord flap).
+    pub const MAX_FLAP_COEFFICIENT: f64 = 100.0;
 }
 
 use limits::*;
@@ -88,6 +96,10 @@ pub(crate) fn settings(deck: &Deck) -> Result<(), FieldError> {
     for name in deck.members.keys() {
         check_name(&child("members", name), name)?;
     }
+    for name in deck.controls.keys() {
+        check_name(&child("controls", name), name)?;
+    }
+    structure(&deck.structure)?;
     sizes(deck)?;
     for (name, member) in &deck.members {
         if let Some(aero) = &member.aero {
@@ -292,6 +304,23 @@ fn in_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), FieldError>
     }
 }
 
+fn structure(s: &StructureSettings) -> Result<(), FieldError> {
+    let field = "structure.stiffness_factor";
+    positive(field, s.stiffness_factor)?;
+    let (lo, hi) = STIFFNESS_FACTOR_RANGE;
+    if !(lo..=hi).contains(&s.stiffness_factor) {
+        return Err(FieldError::new(
+            field,
+            format!(
+                "{:e} is outside the accepted range {lo:e} to {hi:e}; it multiplies every \
+                 section stiffness (1 = as given, 1e4 = nearly rigid)",
+                s.stiffness_factor
+            ),
+        ));
+    }
+    Ok(())
+}
+
 fn gravity(g: &GravityInput) -> Result<(), FieldError> {
     positive("gravity.g", g.g)?;
     bounded("gravity.g", g.g, MAX_GRAVITY, "m/s^2")?;
@@ -396,6 +425,15 @@ fn flight(f: &FlightSettings) -> Result<(), FieldError> {
             ),
         ));
     }
+    if !(f.flight_path_deg.is_finite() && f.flight_path_deg.abs() < 90.0) {
+        return Err(FieldError::new(
+            "flight.flight_path_deg",
+            format!(
+                "must be an angle in degrees between -90 and 90, positive climbing (got {})",
+                f.flight_path_deg
+            ),
+        ));
+    }
     Ok(())
 }
 
@@ -418,11 +456,11 @@ fn aero(prefix: &str, a: &AeroSettings) -> Result<(), FieldError> {
     }
     bounded(&field("cd0"), a.cd0, MAX_AERO_COEFFICIENT, "")?;
     bounded(&field("cm0"), a.cm0, MAX_AERO_COEFFICIENT, "")?;
-    if !(1..=MAX_INFLOW_STATES).contains(&a.inflow_states) {
+    if a.inflow_states > MAX_INFLOW_STATES {
         return Err(FieldError::new(
             field("inflow_states"),
             format!(
-                "must be between 1 and {MAX_INFLOW_STATES} (got {})",
+                "must be between 0 (quasi-steady airloads, no inflow) and {MAX_INFLOW_STATES} (got {})",
                 a.inflow_states
             ),
         ));

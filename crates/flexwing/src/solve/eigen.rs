@@ -57,6 +57,8 @@ pub struct Pencil {
     b_vals: Vec<f64>,
     b_complex: SparseColMat<usize, Complex64>,
     structure: std::sync::Arc<PencilStructure>,
+    /// |A|∞, the scale of the residual check near s = 0.
+    a_norm: f64,
 }
 
 impl Pencil {
@@ -102,7 +104,9 @@ impl Pencil {
         let a = structure.a.matrix(&av)?;
         let b = structure.b.matrix(&bv)?;
         let b_complex = to_complex(&b);
+        let a_norm = inf_norm(&a);
         Ok(Self {
+            a_norm,
             a,
             b,
             a_vals: av,
@@ -232,6 +236,23 @@ fn to_complex(m: &SparseColMat<usize, f64>) -> SparseColMat<usize, Complex64> {
 /// 1e-3 and above (docs/theory-notes.md).
 pub const MAX_RELATIVE_RESIDUAL: f64 = 1e-6;
 
+/// Floor of the residual scale of [`Pencil::relative_residual`] near s = 0, relative to
+/// |A|∞ |v|∞.
+const NULL_SPACE_FLOOR: f64 = 1e-3;
+
+/// Eigenvalues below this modulus [1/s] are treated as roots at zero by the residual check.
+const NULL_ROOT: f64 = 1e-6;
+
+/// Largest absolute row sum |M|∞ of a sparse matrix.
+fn inf_norm(m: &SparseColMat<usize, f64>) -> f64 {
+    let mut rows = vec![0.0f64; m.nrows()];
+    let sym = m.symbolic();
+    for (k, &r) in sym.row_idx().iter().enumerate() {
+        rows[r] += m.val()[k].abs();
+    }
+    rows.into_iter().fold(0.0, f64::max)
+}
+
 impl Pencil {
     /// Normwise relative residual max|(A + sB)v| / (max|Av| + |s| max|Bv|) of a candidate
     /// eigenpair. (A componentwise measure, max_i |(Av + sBv)_i| / (|A||v| + |s||B||v|)_i, was
@@ -245,8 +266,15 @@ impl Pencil {
             .zip(&bv)
             .map(|(a, b)| (a + value * b).norm())
             .fold(0.0, f64::max);
-        let scale = av.iter().map(|a| a.norm()).fold(0.0, f64::max)
+        let mut scale = av.iter().map(|a| a.norm()).fold(0.0, f64::max)
             + value.norm() * bv.iter().map(|b| b.norm()).fold(0.0, f64::max);
+        // A root at s = 0 (the free translations of a flying aircraft) has A v = 0 and s = 0,
+        // and the ratio would compare rounding with rounding: for |s| below NULL_ROOT, floor
+        // the scale at a thousandth of the normwise |A| |v|.
+        if value.norm() < NULL_ROOT {
+            let v_max = vector.iter().map(|c| c.norm()).fold(0.0, f64::max);
+            scale = scale.max(NULL_SPACE_FLOOR * self.a_norm * v_max);
+        }
         if scale > 0.0 {
             r / scale
         } else {

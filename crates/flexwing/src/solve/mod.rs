@@ -8,3 +8,4 @@ pub mod modes;
 pub mod newton;
 pub mod static_solve;
 pub mod transient;
+pub mod trim;

@@ -194,7 +194,7 @@ pub(crate) fn phase_making_real(big: Complex64) -> Complex64 {
     }
 }
 
-fn describe(system: &System, p: Eigenpair) -> Mode {
+pub(crate) fn describe(system: &System, p: Eigenpair) -> Mode {
     let layout = system.layout();
     let ne = system.n_elements();
     // Rotate the eigenvector so that its largest node entry is real.

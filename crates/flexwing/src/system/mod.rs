@@ -13,6 +13,7 @@
 //! see physical values only.
 
 pub mod component;
+pub mod controls;
 pub mod inputs;
 pub mod layout;
 
@@ -50,6 +51,14 @@ pub struct System {
     /// The model's own operating point: full load, its frame motion, air density and gravity.
     operating_point: Inputs,
     has_aerodynamics: bool,
+    /// The control states (one per model control, in the model's order).
+    controls: std::ops::Range<usize>,
+    /// True if the control equations are the trim conditions of a free-flying model.
+    trim: bool,
+    /// The trim reference node of the model, if it has a trim.
+    trim_reference: Option<usize>,
+    /// a0 ΔL c and the undeformed lift direction b3 (a) of every lifting element.
+    lifting: Vec<(f64, Vector3<f64>)>,
 }
 
 /// Physical (unscaled) unknowns of one element (theory.md §3.2).
@@ -113,6 +122,10 @@ pub struct SystemOptions {
     /// Include the Peters airloads and inflow of the lifting elements (§5). Default: true.
     /// `false` gives the structure in vacuo.
     pub aerodynamics: bool,
+    /// For a model with a trim (a free-flying aircraft): make the trimmed controls unknowns of
+    /// the steady state, with the trim conditions as their equations (theory.md §4.2). Default:
+    /// true. `false` gives the free-free system of the dynamics, every control an input.
+    pub trim: bool,
 }
 
 impl Default for SystemOptions {
@@ -120,6 +133,7 @@ impl Default for SystemOptions {
         Self {
             bending_correction: true,
             aerodynamics: true,
+            trim: true,
         }
     }
 }
@@ -191,7 +205,7 @@ impl System {
         if ne == 0 {
             return Err(ModelError::Empty);
         }
-        if !model.nodes.iter().any(|n| n.support == Support::Clamped) {
+        if model.is_free_flying() && model.trim.is_none() {
             return Err(ModelError::NoSupport);
         }
         let bad_node = |what: String, node: usize| ModelError::BadNode {
@@ -314,11 +328,11 @@ impl System {
         for (e, el) in model.elements.iter().enumerate() {
             let a = match &el.aero {
                 Some(af) if options.aerodynamics && model.air_density > 0.0 => {
-                    if !(1..=MAX_INFLOW_STATES).contains(&af.inflow_states) {
+                    if af.inflow_states > MAX_INFLOW_STATES {
                         return Err(ModelError::BadElement {
                             element: e,
                             reason: format!(
-                                "the Peters airloads need 1 to {MAX_INFLOW_STATES} inflow states, not {}",
+                                "the Peters airloads take 0 (quasi-steady) to {MAX_INFLOW_STATES} inflow states, not {}",
                                 af.inflow_states
                             ),
                         });
@@ -345,6 +359,14 @@ impl System {
                             SuctionUpwash::ThreeQuarterChord => 0.5 * b - d,
                         },
                         inflow: InflowMatrices::new(af.inflow_states),
+                        flap: af
+                            .flap
+                            .as_ref()
+                            .map(|f| crate::aero::airloads::FlapCoefficients {
+                                cl_delta: f.cl_delta,
+                                cm_delta: f.cm_delta,
+                                cd_delta: f.cd_delta,
+                            }),
                     })
                 }
                 _ => None,
@@ -354,6 +376,24 @@ impl System {
         // The layout: element and node blocks, then the states each component declares.
         let lengths: Vec<f64> = model.elements.iter().map(|e| e.length).collect();
         let mut builder = LayoutBuilder::new(&lengths, &clamped, force_scale);
+        let trim = Self::check_controls(model)?.filter(|_| options.trim);
+        let control_kind = |k: usize| &model.controls[k].kind;
+        let names: Vec<&str> = model.controls.iter().map(|c| c.name.as_str()).collect();
+        let trimmed: Vec<Option<usize>> = (0..names.len())
+            .map(|k| trim.and_then(|t| t.controls.iter().position(|&c| c == k)))
+            .collect();
+        let force = |k: usize| matches!(control_kind(k), crate::model::ControlKind::Force { .. });
+        let cols: Vec<f64> = (0..names.len())
+            .map(|k| if force(k) { force_scale } else { 1.0 })
+            .collect();
+        let rows: Vec<f64> = (0..names.len())
+            .map(|k| match trimmed[k] {
+                Some(_) => 1.0,
+                None if force(k) => 1.0 / force_scale,
+                None => 1.0,
+            })
+            .collect();
+        let controls = builder.add_states("control", &names, &cols, &rows);
         let nodes_of = |e: usize, l: &StateLayout| {
             let [a, b] = model.elements[e].nodes;
             [l.node(a), l.node(b)]
@@ -369,12 +409,17 @@ impl System {
                 nodes_of(e, l),
             )));
             if let Some(a) = aero[e].take() {
+                let flap = model.elements[e]
+                    .aero
+                    .as_ref()
+                    .and_then(|af| af.flap.as_ref());
                 components.push(Box::new(PetersAirloads::new(
                     e,
                     k.clone(),
                     a,
                     l.element(e),
                     nodes_of(e, l),
+                    flap.map(|f| controls.start + f.control),
                 )));
             }
         }
@@ -384,6 +429,30 @@ impl System {
                 builder.layout().node(j),
                 load,
             )));
+        }
+        let reference = trim.and_then(|t| builder.layout().node(t.reference_node).displacement());
+        components.push(Box::new(controls::ControlEquations::new(
+            controls.start,
+            controls.len(),
+            trimmed,
+            reference,
+        )));
+        for (k, c) in model.controls.iter().enumerate() {
+            if let crate::model::ControlKind::Force {
+                node,
+                direction,
+                follower,
+            } = c.kind
+            {
+                components.push(Box::new(controls::ControlForce::new(
+                    c.name.clone(),
+                    node,
+                    builder.layout().node(node),
+                    controls.start + k,
+                    direction,
+                    follower,
+                )));
+            }
         }
         components.extend(extra);
         for c in &mut components {
@@ -398,8 +467,25 @@ impl System {
             pattern_b: Vec::new(),
             elements,
             node_positions: model.nodes.iter().map(|n| n.position).collect(),
-            operating_point: Inputs::steady(model.flight_condition()),
+            operating_point: Inputs {
+                controls: vec![0.0; model.controls.len()],
+                ..Inputs::steady(model.flight_condition())
+            },
             has_aerodynamics,
+            controls,
+            trim: trim.is_some(),
+            trim_reference: model.trim.as_ref().map(|t| t.reference_node),
+            lifting: model
+                .elements
+                .iter()
+                .filter_map(|e| {
+                    let af = e.aero.as_ref().filter(|_| has_aerodynamics)?;
+                    Some((
+                        af.lift_slope * af.chord * e.length,
+                        e.c_ab.column(2).into_owned(),
+                    ))
+                })
+                .collect(),
         };
         let x0 = vec![0.0; sys.len()];
         let (mut pa, mut pb) = (Vec::new(), Vec::new());
@@ -412,6 +498,97 @@ impl System {
         sys.pattern_a = pa;
         sys.pattern_b = pb;
         Ok(sys)
+    }
+
+    /// Check the controls, the flaps that refer to them and the trim; the trim if there is one.
+    fn check_controls(model: &Model) -> Result<Option<&crate::model::Trim>, ModelError> {
+        use crate::model::ControlKind;
+        let nn = model.nodes.len();
+        for (k, c) in model.controls.iter().enumerate() {
+            if let ControlKind::Force {
+                node, direction, ..
+            } = &c.kind
+            {
+                if *node >= nn {
+                    return Err(ModelError::BadNode {
+                        what: format!("control {}", c.name),
+                        node: *node,
+                        count: nn,
+                    });
+                }
+                if !(direction.iter().all(|v| v.is_finite())
+                    && (direction.norm() - 1.0).abs() < 1e-9)
+                {
+                    return Err(ModelError::BadTrim(format!(
+                        "control {} (#{k}): the force direction must be a unit vector",
+                        c.name
+                    )));
+                }
+            }
+        }
+        for (e, el) in model.elements.iter().enumerate() {
+            let Some(f) = el.aero.as_ref().and_then(|a| a.flap.as_ref()) else {
+                continue;
+            };
+            match model.controls.get(f.control).map(|c| &c.kind) {
+                Some(ControlKind::Flap) => {}
+                _ => {
+                    return Err(ModelError::BadElement {
+                        element: e,
+                        reason: format!(
+                            "its flap refers to control {}, which is not a flap control",
+                            f.control
+                        ),
+                    })
+                }
+            }
+            if ![f.cl_delta, f.cm_delta, f.cd_delta]
+                .iter()
+                .all(|v| v.is_finite())
+            {
+                return Err(ModelError::BadElement {
+                    element: e,
+                    reason: "its flap coefficients must be finite".into(),
+                });
+            }
+        }
+        let Some(trim) = &model.trim else {
+            return Ok(None);
+        };
+        if !model.is_free_flying() {
+            return Err(ModelError::BadTrim(
+                "a model with a clamped node has no rigid-body motion to trim".into(),
+            ));
+        }
+        if trim.reference_node >= nn {
+            return Err(ModelError::BadNode {
+                what: "the trim reference".into(),
+                node: trim.reference_node,
+                count: nn,
+            });
+        }
+        if trim.controls.len() != 3 {
+            return Err(ModelError::BadTrim(format!(
+                "{} trim unknowns for 3 conditions (the balance of the total force of a free \
+                 structure: fore-aft, vertical, lateral); trim exactly three controls",
+                trim.controls.len()
+            )));
+        }
+        for (i, &k) in trim.controls.iter().enumerate() {
+            if k >= model.controls.len() {
+                return Err(ModelError::BadTrim(format!(
+                    "trim unknown {i} refers to control {k}, but the model has {}",
+                    model.controls.len()
+                )));
+            }
+            if trim.controls[..i].contains(&k) {
+                return Err(ModelError::BadTrim(format!(
+                    "control {} is trimmed twice",
+                    model.controls[k].name
+                )));
+            }
+        }
+        Ok(Some(trim))
     }
 
     /// Force scale s_F: a power of two near the median bending/torsion stiffness over the span squared.
@@ -463,9 +640,44 @@ impl System {
         &self.operating_point
     }
 
-    /// Number of control inputs the system takes (none yet: flaps come with the aircraft).
+    /// Number of control inputs the system takes (one per model control: flaps, forces).
     pub fn n_controls(&self) -> usize {
-        0
+        self.controls.len()
+    }
+
+    /// The indices of the control states (one per model control, in the model's order).
+    pub fn control_states(&self) -> std::ops::Range<usize> {
+        self.controls.clone()
+    }
+
+    /// Physical control values (rad for flaps, N for forces) of the scaled state `x`.
+    pub fn control_values(&self, x: &[f64]) -> Vec<f64> {
+        let v = StateView::new(x, self.layout.column_scale());
+        self.controls.clone().map(|i| v.get(i)).collect()
+    }
+
+    /// Set the control states of the scaled state `x` to physical `values`.
+    pub fn set_control_values(&self, x: &mut [f64], values: &[f64]) {
+        let cs = self.layout.column_scale();
+        for (i, v) in self.controls.clone().zip(values) {
+            x[i] = v / cs[i];
+        }
+    }
+
+    /// The trim reference node of the model (whether or not this system solves the trim).
+    pub fn trim_reference(&self) -> Option<usize> {
+        self.trim_reference
+    }
+
+    /// For every lifting element with airloads: its lift slope times its area, a0 c ΔL [m^2],
+    /// and its undeformed lift direction b3 (a-components).
+    pub fn lifting_areas(&self) -> impl Iterator<Item = (f64, Vector3<f64>)> + '_ {
+        self.lifting.iter().copied()
+    }
+
+    /// True if the system solves a trim: its trimmed controls are unknowns of the steady state.
+    pub fn is_trim(&self) -> bool {
+        self.trim
     }
 
     /// Check that `inputs` fit the system: finite values, a non-negative air density, one
@@ -669,7 +881,71 @@ impl System {
             let p = self.layout.element(e).p();
             x[p..p + 6].copy_from_slice(ph.as_slice());
         }
+        self.set_control_values(&mut x, &inputs.controls);
         x
+    }
+
+    /// The state (scaled) of the undeformed structure turned rigidly by the active rotation
+    /// `rotation` (a-components) about the point `pivot` and moving with frame a at `inputs`:
+    /// every free node and element displaced by (R − I)(r − pivot) and rotated by R, momenta
+    /// of the rotated sections moving with the frame (§6), no internal loads, controls at the
+    /// values of `inputs`. The start of a trim from an estimated attitude (theory.md §4.2); with
+    /// R = I it is [`System::initial_state_at`]. Clamped nodes cannot turn: use it on free models.
+    pub fn rigid_motion_state(
+        &self,
+        inputs: &Inputs,
+        rotation: &Matrix3<f64>,
+        pivot: &Vector3<f64>,
+    ) -> Vec<f64> {
+        let mut x = self.initial_state_at(inputs);
+        let cs = self.layout.column_scale().to_vec();
+        let c = crate::rotation::from_rotation_vector(
+            &nalgebra::Rotation3::from_matrix(rotation).scaled_axis(),
+        );
+        let put = |x: &mut [f64], o: usize, v: &Vector3<f64>| {
+            for i in 0..3 {
+                x[o + i] = v[i] / cs[o + i];
+            }
+        };
+        let moved = |r: &Vector3<f64>| (rotation - Matrix3::identity()) * (r - pivot);
+        let load = LoadState::of(inputs);
+        for (e, k) in self.elements.iter().enumerate() {
+            let b = self.layout.element(e);
+            put(&mut x, b.u(), &moved(&k.midpoint));
+            put(&mut x, b.theta(), &c);
+            let cba = (rotation * k.c_ab).transpose();
+            let vb = cba * k.frame_velocity(&load);
+            let wb = cba * load.frame_angular_velocity;
+            let mut minv6 = nalgebra::Matrix6::zeros();
+            minv6.fixed_view_mut::<3, 3>(0, 0).copy_from(&k.minv[0]);
+            minv6.fixed_view_mut::<3, 3>(0, 3).copy_from(&k.minv[1]);
+            minv6.fixed_view_mut::<3, 3>(3, 0).copy_from(&k.minv[2]);
+            minv6.fixed_view_mut::<3, 3>(3, 3).copy_from(&k.minv[3]);
+            let vw = nalgebra::Vector6::new(vb[0], vb[1], vb[2], wb[0], wb[1], wb[2]);
+            if let Some(m) = minv6.try_inverse() {
+                let ph = m * vw;
+                put(&mut x, b.p(), &ph.fixed_rows::<3>(0).into_owned());
+                put(&mut x, b.h(), &ph.fixed_rows::<3>(3).into_owned());
+            }
+        }
+        for j in 0..self.n_nodes() {
+            if let Some(o) = self.layout.node(j).displacement() {
+                put(&mut x, o, &moved(&self.node_positions[j]));
+                put(&mut x, o + 3, &c);
+            }
+        }
+        self.set_control_values(&mut x, &inputs.controls);
+        x
+    }
+
+    /// Mass per unit length of element `e`, with the lumped masses smeared into it [kg/m].
+    pub fn element_mass_per_length(&self, e: usize) -> f64 {
+        self.elements[e].mu
+    }
+
+    /// Total mass of the structure with its lumped masses [kg].
+    pub fn total_mass(&self) -> f64 {
+        self.elements.iter().map(|k| k.mu * k.length).sum()
     }
 
     /// The residual of every component into `r`, then the row weights.
