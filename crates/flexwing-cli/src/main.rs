@@ -172,6 +172,10 @@ pub struct SimulateArgs {
 
 #[derive(Args, Debug)]
 pub struct ReproduceArgs {
+    /// Run one study only: `wing` (Tables 2-3, Figs. 2-9, the cantilever wing) or `aircraft`
+    /// (Table 4, Figs. 10-13, the complete aircraft). Default: both.
+    #[arg(long, value_parser = ["wing", "aircraft"])]
+    pub study: Option<String>,
     /// Output folder (default: out/reproduce).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,

@@ -21,7 +21,7 @@ pub enum SolveError {
         load_factor: f64,
     },
     /// A trim of a free-flying model did not converge.
-    #[error("the trim did not converge: {detail}")]
+    #[error("the trim failed: {detail}")]
     TrimFailed {
         /// What failed and the worst unmet equation.
         detail: String,

@@ -1,97 +1,209 @@
-//! The complete free-flying aircraft (issue 9): trim, flight dynamics, invariance and symmetry.
+//! The complete free-flying aircraft (issue 9): trim, flight dynamics, symmetry, invariance,
+//! analytic Jacobians of the new terms.
 
-use flexwing::analysis::flight;
+mod common;
+
+use flexwing::flight::{FlightModeKind, FreeFlight};
 use flexwing::prelude::*;
-use flexwing::solve::trim;
+use flexwing::trim::TrimSolution;
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
 fn aircraft(overrides: &[&str]) -> Model {
     let sets: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../models/patil-aircraft.toml"
-    );
-    deck::read_file(std::path::Path::new(path), &sets)
+    deck::read_str(deck::PATIL_AIRCRAFT, deck::PATIL_AIRCRAFT_NAME, &sets)
         .unwrap()
         .to_model()
         .unwrap()
 }
 
+fn trimmed(model: &Model) -> (FreeFlight, TrimSolution) {
+    let ff = FreeFlight::new(model, &SystemOptions::default()).unwrap();
+    let inputs = ff.trim_system.operating_point().clone();
+    let t = ff.trim(&inputs, &SteadyParams::default(), None).unwrap();
+    (ff, t)
+}
+
+/// Every lifting member quasi-steady (no Peters inflow states).
+const QUASI_STEADY: [&str; 4] = [
+    "members.left_wing.aero.inflow_states=0",
+    "members.right_wing.aero.inflow_states=0",
+    "members.htail.aero.inflow_states=0",
+    "members.vtail.aero.inflow_states=0",
+];
+
 #[test]
-fn scratch_trim() {
+fn the_rigid_trim_matches_the_strip_theory_trim() {
+    // The nearly rigid aircraft (stiffness x1e4) trimmed by the full solver against the
+    // independent strip-theory trim of flexwing::aircraft::rigid (its own lift law, no beam):
+    // theory.md §10.2 quotes alpha_w ≈ 7.3 deg, C_L,w = 0.795, tail lift 27.8 N for these data.
+    let model = aircraft(&["structure.stiffness_factor=1e4"]);
+    let (ff, t) = trimmed(&model);
+    let setup = flexwing::aircraft::rigid::TrimSetup::by_name(&model, "elevator", "thrust").unwrap();
+    let flight = flexwing::aircraft::rigid::SteadyFlight {
+        speed: 25.0,
+        density: 0.0889,
+        gravity: 9.7454,
+        flight_path: 0.0,
+    };
+    let rigid = flexwing::aircraft::rigid::rigid_trim(&model, &flight, &setup).unwrap();
+    let elevator = model.control_by_name("elevator").unwrap();
+    let thrust = model.control_by_name("thrust").unwrap();
+    // a0 sin(alpha) (full) against a0 alpha (strip reference): 0.27 % of the angle at 7.25 deg.
+    assert!(
+        (t.pitch - rigid.alpha).abs() < 0.004 * rigid.alpha,
+        "{} vs {}",
+        t.pitch.to_degrees(),
+        rigid.alpha.to_degrees()
+    );
+    assert!((t.controls[elevator] - rigid.elevator).abs() < 0.01 * rigid.elevator.abs());
+    // Thrust = drag; the two models' drags differ in the lift tilt (leading-edge suction of the
+    // full airloads) at the 3 % level.
+    assert!((t.controls[thrust] - rigid.thrust).abs() < 0.04 * rigid.thrust);
+    assert!(ff.trim_system.is_trim());
+}
+
+#[test]
+fn the_symmetric_trim_has_no_side_force_roll_or_yaw() {
     for sf in ["1e4", "1"] {
         let model = aircraft(&[&format!("structure.stiffness_factor={sf}")]);
-        let sys = System::new(&model).unwrap();
-        let inputs = sys.operating_point().clone();
-        let t0 = std::time::Instant::now();
-        let params = SteadyParams {
-            load_steps: 1,
-            ..Default::default()
-        };
-        let t = trim::trim(&sys, &inputs, &params, None).unwrap();
-        println!(
-            "sf {sf}: {:?} pitch {:.4} deg controls {:?} iters {} path {:?} in {:?}",
-            t.attitude,
-            t.pitch.to_degrees(),
-            t.controls,
-            t.steady.iterations,
-            t.steady.load_path,
-            t0.elapsed()
-        );
-        let dynamics = System::with_options(
-            &model,
-            &SystemOptions {
-                trim: false,
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let modes = flight::flight_modes(
-            &dynamics,
-            &t.inputs,
-            &t.steady.x,
-            sys.trim_reference().unwrap(),
-            60,
-        )
-        .unwrap();
-        for m in modes.iter() {
-            println!(
-                "  {:?} s = {:.5} |s| {:.4} zeta {:.4}  {}",
-                m.name, m.eigenvalue, m.frequency_rad_s, m.damping_ratio, m.description
-            );
+        let (ff, t) = trimmed(&model);
+        let side = model.control_by_name("side_force").unwrap();
+        // Exact symmetry: the lateral trim force, the roll and the yaw vanish to round-off.
+        assert!(t.controls[side].abs() < 1e-9, "side force {}", t.controls[side]);
+        assert!(t.attitude[1].abs() < 1e-12 && t.attitude[2].abs() < 1e-12, "{:?}", t.attitude);
+        // The two wing tips mirror each other.
+        let s = &ff.trim_system;
+        let l = s.node_state(&t.steady.x, model.node_by_name("left_tip").unwrap()).u;
+        let r = s.node_state(&t.steady.x, model.node_by_name("right_tip").unwrap()).u;
+        assert!((l[0] + r[0]).abs() < 1e-9 && (l[1] - r[1]).abs() < 1e-9 && (l[2] - r[2]).abs() < 1e-9);
+        // The trim converged to the Newton tolerance at full load.
+        assert!(t.steady.residual_norm < 1e-9);
+    }
+}
+
+#[test]
+fn the_flexible_aircraft_needs_more_angle_of_attack_than_the_rigid_one() {
+    // Paper, Fig. 10 and its text: the bent wing tilts its lift inward, so the flexible aircraft
+    // trims at a larger angle; the tip rises several metres at 25 m/s (Fig. 11).
+    let (_, rigid) = trimmed(&aircraft(&["structure.stiffness_factor=1e4"]));
+    let model = aircraft(&[]);
+    let (ff, flexible) = trimmed(&model);
+    assert!(flexible.angle_of_attack > rigid.angle_of_attack + 0.01);
+    let tip = ff.point(&model, &flexible).tip_displacement.unwrap();
+    assert!(tip[2] > 3.0, "tip rise {tip:?}");
+}
+
+/// The model rigidly moved: every point turned by `r` about the origin and shifted by `shift`,
+/// frames, force directions and the flight velocity turned with it.
+fn moved(model: &Model, r: &Matrix3<f64>, shift: Vector3<f64>) -> Model {
+    let mut m = model.clone();
+    for n in &mut m.nodes {
+        n.position = r * n.position + shift;
+    }
+    for e in &mut m.elements {
+        e.midpoint = r * e.midpoint + shift;
+        e.c_ab = r * e.c_ab;
+    }
+    for lm in &mut m.lumped_masses {
+        lm.offset = r * lm.offset;
+        lm.inertia = r * lm.inertia * r.transpose();
+    }
+    for c in &mut m.controls {
+        if let flexwing::model::ControlKind::Force { direction, .. } = &mut c.kind {
+            *direction = r * *direction;
+        }
+    }
+    m.frame.velocity = r * m.frame.velocity;
+    m
+}
+
+#[test]
+fn moving_or_yawing_the_whole_aircraft_changes_no_result() {
+    let model = aircraft(&[]);
+    let (ff0, t0) = trimmed(&model);
+    let modes0 = ff0.flight_modes(&t0, 40).unwrap();
+    let yaw = *Rotation3::from_axis_angle(&Vector3::z_axis(), 0.6).matrix();
+    for (r, shift) in [
+        (Matrix3::identity(), Vector3::new(3.0, -7.0, 2.0)),
+        (yaw, Vector3::new(-1.0, 4.0, 0.5)),
+    ] {
+        let m = moved(&model, &r, shift);
+        let (ff, t) = trimmed(&m);
+        for (a, b) in t.controls.iter().zip(&t0.controls) {
+            assert!((a - b).abs() < 1e-8 * (1.0 + b.abs()), "controls {:?} vs {:?}", t.controls, t0.controls);
+        }
+        // The attitude turns with the aircraft: same rotation angle.
+        assert!((t.attitude.norm() - t0.attitude.norm()).abs() < 1e-10);
+        let modes = ff.flight_modes(&t, 40).unwrap();
+        for kind in [FlightModeKind::Phugoid, FlightModeKind::DutchRoll, FlightModeKind::Spiral] {
+            let a = flexwing::flight::first_of(&modes, kind).unwrap().eigenvalue;
+            let b = flexwing::flight::first_of(&modes0, kind).unwrap().eigenvalue;
+            assert!((a - b).norm() < 1e-7 * (1.0 + b.norm()), "{kind:?}: {a} vs {b}");
         }
     }
 }
 
 #[test]
-fn scratch_raw() {
-    let model = aircraft(&[]);
-    let sys = System::new(&model).unwrap();
-    let inputs = sys.operating_point().clone();
-    let t = trim::trim(&sys, &inputs, &SteadyParams::default(), None).unwrap();
-    let dynamics = System::with_options(
-        &model,
-        &SystemOptions {
-            trim: false,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    let p = flexwing::eigen::Pencil::at_steady_state(&dynamics, &t.steady.x, &t.inputs).unwrap();
-    for shift in [
-        num_complex::Complex64::new(-0.05, 0.0),
-        num_complex::Complex64::new(0.3, 0.1),
-    ] {
-        match flexwing::eigen::eigen_near(&p, shift, 12) {
-            Ok(v) => {
-                for e in v {
-                    println!(
-                        "{shift}: {:.6e} res {:.2e}",
-                        e.value,
-                        p.relative_residual(e.value, &e.vector)
-                    );
-                }
-            }
-            Err(e) => println!("{shift}: {e}"),
+fn the_free_spectrum_has_three_neutral_motions_and_no_false_instability() {
+    // Formulation A (theory.md §4.2): the free-free system has the three rigid translations as
+    // exact null vectors; heading forms a Jordan chain with the side translation (a defective
+    // zero root: no fourth eigenvector). Every zero root is reported as neutral.
+    for sf in ["1e4", "1"] {
+        let model = aircraft(&[&format!("structure.stiffness_factor={sf}")]);
+        let (ff, t) = trimmed(&model);
+        let modes = ff.flight_modes(&t, 40).unwrap();
+        let neutral: Vec<_> = modes.iter().filter(|m| m.name == FlightModeKind::Neutral).collect();
+        assert_eq!(neutral.len(), 3, "stiffness x{sf}: {neutral:?}");
+        assert!(neutral.iter().all(|m| m.damping_ratio == 0.0));
+        // The translations are exact null vectors of A (|s| ~ 1e-15 computed); the heading's
+        // defective double root splits by rounding to O(sqrt(eps)) (8e-8 i seen at x1e4), still
+        // far below every flight root (the spiral, the slowest, is at 1.7e-3).
+        assert!(neutral.iter().all(|m| m.frequency_rad_s < 1e-6), "{neutral:?}");
+        for kind in [FlightModeKind::Phugoid, FlightModeKind::DutchRoll, FlightModeKind::Spiral] {
+            assert!(flexwing::flight::first_of(&modes, kind).is_some(), "x{sf}: no {kind:?}");
         }
     }
 }
+
+#[test]
+fn trim_and_dynamics_jacobians_match_complex_step() {
+    // The new terms (control equations, trim rows, the follower thrust and the dead side force,
+    // the elevator flap in the tail airloads, the free nodes) at a perturbed trimmed state.
+    let model = aircraft(&[]);
+    let (ff, t) = trimmed(&model);
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for system in [&ff.trim_system, &ff.dynamics] {
+        let n = system.len();
+        let x: Vec<f64> = t.steady.x.iter().map(|v| v + 0.05 * uniform()).collect();
+        let xd: Vec<f64> = (0..n).map(|_| 0.1 * uniform()).collect();
+        let mut inputs = t.inputs.at_load(0.8);
+        inputs.controls = inputs.controls.iter().map(|c| c + 0.3 * uniform()).collect();
+        let (rel_a, rel_b) = common::jacobian_errors(system, &inputs, &x, &xd);
+        assert!(rel_a < 1e-12 && rel_b < 1e-12, "{rel_a:e} {rel_b:e}");
+    }
+}
+
+#[test]
+fn a_trim_that_cannot_converge_says_so() {
+    // At 2 m/s the wing would need far more lift than it has (a trim angle beyond any
+    // sensible range): the trim fails and says which condition it could not meet.
+    let model = aircraft(&[]);
+    let ff = FreeFlight::new(&model, &SystemOptions::default()).unwrap();
+    let inputs = ff.trim_system.operating_point().at_speed(2.0);
+    let params = SteadyParams {
+        max_halvings: 3,
+        ..Default::default()
+    };
+    let err = ff.trim(&inputs, &params, None).unwrap_err();
+    // Newton finds a "trim" hanging nose-up at 90 deg on a huge elevator: outside the models, so
+    // an error, not an answer.
+    assert!(matches!(err, SolveError::TrimFailed { .. }), "{err}");
+    assert!(err.to_string().contains("angle of attack"), "{err}");
+}
+

@@ -1,6 +1,7 @@
 //! `flexwing reproduce`: every study of Patil, Hodges & Cesnik (2001) implemented so far, on the
 //! built-in HALE wing, written beside the paper's numbers.
 
+mod aircraft;
 mod angle_of_attack;
 mod linear;
 mod structure;
@@ -84,17 +85,30 @@ fn pct(a: f64, b: f64) -> String {
 pub fn run(args: &ReproduceArgs) -> Result<()> {
     let dir = out_dir(&args.out, "reproduce")?;
     let mut report = String::from("# flexwing: reproduction of Patil, Hodges & Cesnik (2001)\n\n");
-    let t2 = table2(&dir, &mut report)?;
-    let f4 = fig4(&dir, &mut report)?;
-    let t3 = table3(&dir, &mut report)?;
-    let f7 = fig7(&dir, &mut report)?;
-    let (f2, tip_curves) = fig2(&dir, &mut report)?;
-    let (f8, upward) = tip_load_flutter(&dir, &mut report)?;
-    let f6 = fig6(&dir, &mut report, &tip_curves, &upward)?;
+    let wing = args.study.as_deref().is_none_or(|s| s == "wing");
+    let plane = args.study.as_deref().is_none_or(|s| s == "aircraft");
+    let mut out = serde_json::Map::new();
+    if wing {
+        out.insert("table2".into(), table2(&dir, &mut report)?);
+        out.insert("fig4".into(), fig4(&dir, &mut report)?);
+        out.insert("table3".into(), table3(&dir, &mut report)?);
+        out.insert("fig7".into(), fig7(&dir, &mut report)?);
+        let (f2, tip_curves) = fig2(&dir, &mut report)?;
+        out.insert("fig2".into(), f2);
+        let (f8, upward) = tip_load_flutter(&dir, &mut report)?;
+        out.insert("fig8_fig9".into(), f8);
+        out.insert("fig6".into(), fig6(&dir, &mut report, &tip_curves, &upward)?);
+    }
+    if plane {
+        out.insert("table4".into(), aircraft::table4(&dir, &mut report)?);
+        out.insert("fig10_fig11".into(), aircraft::fig10_fig11(&dir, &mut report)?);
+        out.insert("fig13".into(), aircraft::fig13(&dir, &mut report)?);
+    }
     table::write_text(&dir.join("REPORT.md"), &report)?;
     table::commit_outputs()?;
     if args.json {
-        let out = json!({"table2": t2, "fig4": f4, "table3": t3, "fig7": f7, "fig2": f2, "fig8_fig9": f8, "fig6": f6, "output_folder": dir.display().to_string()});
+        out.insert("output_folder".into(), json!(dir.display().to_string()));
+        let out = serde_json::Value::Object(out);
         crate::commands::emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
         crate::commands::emit(&format!("{report}wrote {}\n", dir.display()))?;

@@ -74,7 +74,10 @@ use nalgebra::{Matrix3, Matrix4, Vector3};
 use num_complex::Complex64;
 use serde::Serialize;
 
-use crate::model::{ControlKind, Model};
+use crate::airloads::{section_loads, AeroConstants, FlapCoefficients};
+use crate::model::{ControlKind, Model, SuctionUpwash};
+use crate::peters::InflowMatrices;
+use crate::scalar::{mat3, vec3, Scalar};
 
 /// Why a rigid-aircraft computation failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error, Serialize)]
@@ -171,6 +174,20 @@ fn point_inertia(m: f64, r: &Vector3<f64>) -> Matrix3<f64> {
 /// contributes its mass at `node + offset` and its own inertia. Every element and lumped mass
 /// counts, lifting or not.
 pub fn mass_properties(model: &Model) -> MassProperties {
+    mass_properties_with(model, true)
+}
+
+/// The mass properties as the beam elements of the full solver carry them (theory.md §3.3,
+/// §3.4): one velocity per element, so each element is its mass `μL` at `r_e + C^{ab} ξ` with
+/// the rotary inertia `L C^{ab} J_cg C^{abT}` only, without the `μ L³/12` of its length that
+/// [`mass_properties`] adds; lumped masses are smeared rigidly into an element (exact). Mass and
+/// c.g. are those of [`mass_properties`]; the inertia differs by `Σ μ L³/12 (I − b1 b1ᵀ)` (for
+/// the aircraft of theory.md §4.1 with 4 boom and 2 fin elements, 0.43 kg m² of I_yy, 0.15 %).
+pub fn beam_mass_properties(model: &Model) -> MassProperties {
+    mass_properties_with(model, false)
+}
+
+fn mass_properties_with(model: &Model, distributed: bool) -> MassProperties {
     // (mass, centre, own inertia about its centre), all a-components.
     let mut bodies: Vec<(f64, Vector3<f64>, Matrix3<f64>)> = Vec::new();
     for el in &model.elements {
@@ -194,8 +211,12 @@ pub fn mass_properties(model: &Model) -> MassProperties {
         let j_cg = j_ref + mu * xt * xt;
         let c = &el.c_ab;
         let b1 = c.column(0).into_owned();
-        let own = l * (c * j_cg * c.transpose())
-            + mu * l.powi(3) / 12.0 * (Matrix3::identity() - b1 * b1.transpose());
+        let spread = if distributed {
+            mu * l.powi(3) / 12.0 * (Matrix3::identity() - b1 * b1.transpose())
+        } else {
+            Matrix3::zeros()
+        };
+        let own = l * (c * j_cg * c.transpose()) + spread;
         bodies.push((mu * l, el.midpoint + c * xi, own));
     }
     for lm in &model.lumped_masses {
@@ -328,6 +349,30 @@ pub struct ResolvedThrust {
     pub follows_body: bool,
 }
 
+/// The airload law of a rigid trim (and of the linear models about it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
+pub enum Airloads {
+    /// The hand-book strip theory of [`rigid_trim`]: with the section velocity `V` (b-components)
+    /// `α_l = atan2(−V3, V2)`, `q_l = ½ρ(V2² + V3²)`, lift `q_l c (a0 α_l + c_l0 + c_lδ δ)`
+    /// normal to the relative air at the aerodynamic centre, drag `q_l c (c_d0 + c_dδ |δ|)`
+    /// along it, moment `q_l c² (c_m0 + c_mδ δ)`; the pitch rate counts at the 3/4-chord point.
+    /// No rates (no apparent mass).
+    #[default]
+    Strip,
+    /// The loads of the full solver: [`crate::airloads::section_loads`] (theory.md eqs.
+    /// 5.2-5.7) with the induced inflow λ0 = 0, i.e. the Peters airloads of a lifting element
+    /// with `inflow_states = 0`. Per unit span `L_c = ρ b V2 [a0 w_3/4 + V2 (c_l0 + c_lδ δ)]`
+    /// along b3 (so `q c a0 sin α cos α` in steady flight, normal to the chord), the leading-edge
+    /// suction `η ρ b w_s (a0 w_s + V2 c_l)` (w_s the upwash at the suction point of the airfoil,
+    /// mid-chord by default) and the profile drag `−ρ b V2² (c_d0 + c_dδ |δ|_ε)` along the chord
+    /// b2, the apparent-mass lift `L_nc` and the moment `M_ref` about the reference axis with
+    /// its apparent-mass part. The AeroConstants are built from each [`crate::model::Airfoil`]
+    /// exactly as [`crate::system`] builds them; every flap other than the trimmed elevator is at
+    /// zero. In steady flight the lift-induced part has no drag: lift `q c a0 sin α`, drag
+    /// `q c c_d cos³α` (with full suction).
+    QuasiSteady,
+}
+
 /// Lift, drag and pitching moment of one member at the trim.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SurfaceLoads {
@@ -350,6 +395,8 @@ pub struct RigidTrim {
     pub flight: SteadyFlight,
     /// The controls used.
     pub setup: TrimSetup,
+    /// The airload law of the trim.
+    pub airloads: Airloads,
     /// The thrust line used.
     pub thrust_line: ResolvedThrust,
     /// Mass properties of the model.
@@ -417,6 +464,12 @@ struct Strip {
     flap: Option<[f64; 3]>,
     /// (b3 · a3)²: share of the section lift slope seen in pitch (cos² of the dihedral).
     weight: f64,
+    /// Element midpoint (on the beam reference axis), frame a: where the full solver's loads
+    /// act.
+    midpoint: Vector3<f64>,
+    /// The airfoil as the full solver's airloads see it (no inflow states; the flap only if it is
+    /// the trimmed elevator's).
+    aero: AeroConstants,
 }
 
 impl Strip {
@@ -447,7 +500,32 @@ fn strips(model: &Model, elevator: usize) -> Vec<Strip> {
             } else {
                 Role::Vertical
             };
+            let b = 0.5 * a.chord;
+            let d = (a.reference_axis - 0.5) * a.chord;
+            // As crate::system builds them (search "AeroConstants {" there).
+            let aero = AeroConstants {
+                semichord: b,
+                d,
+                ac_arm: (a.reference_axis - a.aerodynamic_centre) * a.chord,
+                lift_slope: a.lift_slope,
+                cl0: a.cl0,
+                cd0: a.cd0,
+                cm0: a.cm0,
+                suction: a.suction_efficiency,
+                suction_point: match a.suction_upwash {
+                    SuctionUpwash::MidChord => -d,
+                    SuctionUpwash::ThreeQuarterChord => 0.5 * b - d,
+                },
+                inflow: InflowMatrices::new(0),
+                flap: flap.map(|[cl_delta, cm_delta, cd_delta]| FlapCoefficients {
+                    cl_delta,
+                    cm_delta,
+                    cd_delta,
+                }),
+            };
             Some(Strip {
+                midpoint: el.midpoint,
+                aero,
                 member: el.member,
                 role,
                 c_ab: el.c_ab,
@@ -473,10 +551,12 @@ fn rot1(angle: f64) -> Matrix3<f64> {
 }
 
 /// Aerodynamic force and moment of one strip, body axes: (force, moment about `cg`, in body
-/// axes). The body moves at `speed` with angle of attack `alpha` and pitch rate `q`.
+/// axes). The body moves at `speed` with angle of attack `alpha` and pitch rate `q` (steady:
+/// no rates), the loads by the law `law`.
 #[allow(clippy::too_many_arguments)]
 fn strip_loads(
     s: &Strip,
+    law: Airloads,
     cg: &Vector3<f64>,
     alpha: f64,
     speed: f64,
@@ -485,6 +565,26 @@ fn strip_loads(
     density: f64,
 ) -> (Vector3<f64>, Vector3<f64>) {
     let v_body = speed * Vector3::new(0.0, alpha.cos(), -alpha.sin());
+    match law {
+        Airloads::Strip => strip_theory_loads(s, cg, &v_body, q, delta, density),
+        Airloads::QuasiSteady => {
+            let z = Vector3::zeros();
+            let omega = Vector3::new(q, 0.0, 0.0);
+            peters_loads(s, cg, density, &v_body, &omega, &z, &z, delta, PetersTerms::ALL)
+        }
+    }
+}
+
+/// [`Airloads::Strip`] loads of one strip, body axes (force, moment about `cg`), for the c.g.
+/// velocity `v_body` (body axes) and pitch rate `q`.
+fn strip_theory_loads(
+    s: &Strip,
+    cg: &Vector3<f64>,
+    v_body: &Vector3<f64>,
+    q: f64,
+    delta: f64,
+    density: f64,
+) -> (Vector3<f64>, Vector3<f64>) {
     let omega = Vector3::new(q, 0.0, 0.0);
     let v = s.c_ab.transpose() * (v_body + omega.cross(&(s.three_quarter - cg)));
     let vp2 = v.y * v.y + v.z * v.z;
@@ -510,6 +610,70 @@ fn strip_loads(
     (f, m)
 }
 
+/// Which parts of the [`Airloads::QuasiSteady`] loads count (all of them in the full solver).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct PetersTerms {
+    /// The rate terms (V̇3, Ω̇1) of L_nc and M_ref: the apparent mass.
+    rates: bool,
+    /// The −πρb² (b/2) V2 Ω1 of M_ref.
+    rate_moment: bool,
+}
+
+impl PetersTerms {
+    const ALL: Self = Self {
+        rates: true,
+        rate_moment: true,
+    };
+}
+
+/// [`Airloads::QuasiSteady`] loads of one strip, body axes: (force, moment about `cg`), the full
+/// solver's [`section_loads`] with λ0 = 0 at the element midpoint for the rigid-body motion
+/// with c.g. velocity `v` and angular velocity `w` (body axes) and their rates `vd`, `wd`:
+/// `V = C^{abT} (v + w × r)`, `Ω = C^{abT} w`, `V̇ = C^{abT} (v̇ + ẇ × r)`, `Ω̇ = C^{abT} ẇ`
+/// (r from the c.g. to the midpoint; the rates of the B-components, theory.md §5.1). The force
+/// `L C^{ab} f_B` acts at the midpoint, the moment adds `L C^{ab} m_B`.
+#[allow(clippy::too_many_arguments)]
+fn peters_loads<T: Scalar>(
+    s: &Strip,
+    cg: &Vector3<f64>,
+    density: f64,
+    v: &Vector3<T>,
+    w: &Vector3<T>,
+    vd: &Vector3<T>,
+    wd: &Vector3<T>,
+    delta: T,
+    terms: PetersTerms,
+) -> (Vector3<T>, Vector3<T>) {
+    let c = mat3::<T>(&s.c_ab);
+    let ct = c.transpose();
+    let r = vec3::<T>(&(s.midpoint - cg));
+    let vel = ct * (v + w.cross(&r));
+    let omg = ct * w;
+    let (veld, omgd) = if terms.rates {
+        (ct * (vd + wd.cross(&r)), ct * wd)
+    } else {
+        (Vector3::zeros(), Vector3::zeros())
+    };
+    let (fb, mut mb) = section_loads(
+        &s.aero,
+        density,
+        &vel,
+        &omg,
+        &veld,
+        &omgd,
+        T::zero(),
+        delta,
+    );
+    if !terms.rate_moment {
+        let b = s.aero.semichord;
+        mb[0] += T::of(std::f64::consts::PI * density * b * b * 0.5 * b) * vel[1] * omg[0];
+    }
+    let l = T::of(s.length);
+    let f = c * fb * l;
+    let m = r.cross(&f) + c * mb * l;
+    (f, m)
+}
+
 /// Sum of the aerodynamic loads: force in stability axes, moment about the c.g. about s1 = a1.
 #[derive(Debug, Clone)]
 struct AeroSum {
@@ -521,6 +685,7 @@ struct AeroSum {
 #[allow(clippy::too_many_arguments)]
 fn aero_sum(
     strips: &[Strip],
+    law: Airloads,
     cg: &Vector3<f64>,
     alpha: f64,
     speed: f64,
@@ -533,7 +698,7 @@ fn aero_sum(
     let mut force = Vector3::zeros();
     let mut moment = 0.0;
     for s in strips {
-        let (f, m) = strip_loads(s, cg, alpha, speed, q, delta, density);
+        let (f, m) = strip_loads(s, law, cg, alpha, speed, q, delta, density);
         let fs = r * f;
         // R(α) turns about a1: the a1 component of the moment is unchanged.
         force += fs;
@@ -601,6 +766,7 @@ struct Aircraft<'a> {
     thrust: ResolvedThrust,
     mass: &'a MassProperties,
     flight: SteadyFlight,
+    law: Airloads,
 }
 
 impl Aircraft<'_> {
@@ -609,6 +775,7 @@ impl Aircraft<'_> {
     fn loads(&self, speed: f64, alpha: f64, q: f64, delta: f64, thrust: f64) -> [f64; 3] {
         let a = aero_sum(
             &self.strips,
+            self.law,
             &self.mass.cg,
             alpha,
             speed,
@@ -680,6 +847,22 @@ pub fn rigid_trim(
     flight: &SteadyFlight,
     setup: &TrimSetup,
 ) -> Result<RigidTrim, RigidError> {
+    rigid_trim_with(model, flight, setup, Airloads::Strip)
+}
+
+/// [`rigid_trim`] with the airload law `airloads`. With [`Airloads::QuasiSteady`] this is the
+/// rigid trim of the full solver's own airloads ([`crate::airloads::section_loads`], λ0 = 0):
+/// the starting point of [`consistent_longitudinal`]. For the aircraft of
+/// models/patil-aircraft.toml at 25 m/s it gives α = 7.2679°, δ = −9.0431°, T = 11.3811 N
+/// against the full solver's 7.2690°, −9.0437°, 11.3806 N for the nearly rigid aircraft
+/// (stiffness x1e4); the strip law gives 7.2378°, −9.0400°, 11.6564 N (module test
+/// `consistent_model_against_the_full_solver`).
+pub fn rigid_trim_with(
+    model: &Model,
+    flight: &SteadyFlight,
+    setup: &TrimSetup,
+    airloads: Airloads,
+) -> Result<RigidTrim, RigidError> {
     flight.check()?;
     let elev = model
         .controls
@@ -711,6 +894,7 @@ pub fn rigid_trim(
         thrust: thrust_line,
         mass: &mass,
         flight: *flight,
+        law: airloads,
     };
     let qd = flight.dynamic_pressure();
     let w = mass.mass * flight.gravity;
@@ -789,6 +973,7 @@ pub fn rigid_trim(
     let mut per_member = vec![[0.0; 3]; model.members.len().max(n_members)];
     let sum = aero_sum(
         &ac.strips,
+        airloads,
         &mass.cg,
         alpha,
         flight.speed,
@@ -801,7 +986,16 @@ pub fn rigid_trim(
     let (mut wing_area, mut wing_lift, mut tail_area, mut tail_lift) = (0.0, 0.0, 0.0, 0.0);
     for s in &ac.strips {
         area[s.member] += s.area();
-        let (f, _) = strip_loads(s, &mass.cg, alpha, flight.speed, 0.0, delta, flight.density);
+        let (f, _) = strip_loads(
+            s,
+            airloads,
+            &mass.cg,
+            alpha,
+            flight.speed,
+            0.0,
+            delta,
+            flight.density,
+        );
         let lift = (rot1(alpha) * f).z;
         match s.role {
             Role::Wing => {
@@ -834,6 +1028,7 @@ pub fn rigid_trim(
     Ok(RigidTrim {
         flight: *flight,
         setup: *setup,
+        airloads,
         thrust_line,
         alpha,
         pitch_attitude: alpha + flight.flight_path,
@@ -921,11 +1116,13 @@ pub enum DerivativeModel {
         /// The drag in X_u.
         drag: DragReference,
     },
-    /// Central differences of the strip-theory loads of [`rigid_trim`] about the trim (α, U
-    /// and pitch rate q, at constant elevator and thrust): the exact derivatives of that model,
-    /// with the arms of the pitched body, X_α = g cos γ + ∂(T_s2 − D)/∂α / m, X_u = −2D/(mU)
-    /// (i.e. the total drag), Z_u = −2 L_aero/(mU), M_u from the thrust-offset moment, and the
-    /// pitch-rate terms X_q, Z_q. M_α̇ = 0 (quasi-steady).
+    /// Central differences of the loads of the trim's airload law ([`RigidTrim::airloads`]:
+    /// the strip theory of [`rigid_trim`], or the full solver's of [`rigid_trim_with`]) about the
+    /// trim (α, U and pitch rate q, at constant elevator and thrust): the exact derivatives of
+    /// that model, with the arms of the pitched body, X_α = g cos γ + ∂(T_s2 − D)/∂α / m,
+    /// X_u = −2D/(mU) (i.e. the total drag), Z_u = −2 L_aero/(mU), M_u from the thrust-offset
+    /// moment, and the pitch-rate terms X_q, Z_q. M_α̇ = 0: no rate terms, so no apparent mass
+    /// with [`Airloads::QuasiSteady`] either (that is [`consistent_longitudinal`]).
     StripTheory,
 }
 
@@ -1205,6 +1402,7 @@ pub fn longitudinal(
                 thrust: trim.thrust_line,
                 mass,
                 flight: fl,
+                law: trim.airloads,
             };
             let (a0, de, t) = (trim.alpha, trim.elevator, trim.thrust);
             let diff = |f: &dyn Fn(f64) -> [f64; 3], x: f64, h: f64| {
@@ -1246,6 +1444,281 @@ pub fn longitudinal(
         phugoid,
         short_period,
         closed_form: closed_forms(&d, u, g),
+    })
+}
+
+// ------------------------------------------------------------------------------------------------
+// 4. The consistent linear model: the full solver's airloads on the rigid aircraft
+// ------------------------------------------------------------------------------------------------
+
+/// Options of [`consistent_longitudinal`]. The default is the physics of the full solver.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConsistentOptions {
+    /// The apparent mass: the rate terms of `L_nc` (eq. 5.4), `−πρb² (V̇3 + d Ω̇1)`, and of
+    /// `M_ref` (eq. 5.5), `−πρb² (d V̇3 + (b²/8 + d²) Ω̇1)`, i.e. the aerodynamic part of the
+    /// mass matrix. Default true. Only [`Airloads::QuasiSteady`] has them.
+    pub apparent_mass: bool,
+    /// The `−πρb² (b/2) V2 Ω1` of `M_ref` (eq. 5.5), a pitch-rate damping of each section (the
+    /// non-circulatory part of Theodorsen's moment that is not an acceleration). Default true.
+    pub apparent_mass_damping: bool,
+    /// Mass properties; `None`: [`beam_mass_properties`], the full solver's (the elements
+    /// without their `μL³/12`). The trim is not recomputed.
+    pub mass: Option<MassProperties>,
+}
+
+impl Default for ConsistentOptions {
+    fn default() -> Self {
+        Self {
+            apparent_mass: true,
+            apparent_mass_damping: true,
+            mass: None,
+        }
+    }
+}
+
+/// Dimensional derivatives of the aerodynamic loads of the rigid aircraft (sum over the lifting
+/// elements): rows the force along the body a2 axis (forward) and a3 (up) [N] and the moment
+/// about a1 through the c.g. (nose up) [N m]; columns the body-axis c.g. velocity
+/// perturbations u (along a2), w (along a3, up) and the pitch rate q.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AeroDerivatives {
+    /// With respect to (u, w, q) [N s/m, N s/m, N s; N s, N s, N m s].
+    pub state: Matrix3<f64>,
+    /// With respect to the rates (u̇, ẇ, q̇): minus the apparent mass [kg, kg m; kg m, kg m²].
+    pub rate: Matrix3<f64>,
+}
+
+/// The consistent linear longitudinal model of the rigid aircraft about a trim: rigid-body
+/// equations in body axes with the full solver's airloads, `E ẋ = A x`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConsistentLongitudinal {
+    /// The airload law (that of the trim).
+    pub airloads: Airloads,
+    /// The options used.
+    pub options: ConsistentOptions,
+    /// Flight speed U [m/s].
+    pub speed: f64,
+    /// Gravity g [m/s^2].
+    pub gravity: f64,
+    /// Mass m [kg].
+    pub mass: f64,
+    /// Pitch inertia I_yy about the c.g. [kg m^2].
+    pub pitch_inertia: f64,
+    /// The aerodynamic derivatives.
+    pub aero: AeroDerivatives,
+    /// E of `E ẋ = A x`, state x = (u, w, q, ϑ): u, w the perturbations of the c.g. velocity
+    /// along the body a2 (forward) and a3 (up) axes [m/s], q the pitch rate about a1 (nose up)
+    /// [rad/s], ϑ the pitch attitude [rad]. `diag(m, m, I_yy, 1)` minus the rate derivatives
+    /// of the aerodynamic loads (the apparent mass) in the upper 3x3.
+    pub mass_matrix: Matrix4<f64>,
+    /// A of `E ẋ = A x`: the aerodynamic state derivatives plus the rigid-body terms (the
+    /// `ω × v` of the body axes, gravity `−m g (cos ϑ, −sin ϑ)` per radian of ϑ, a dead thrust's
+    /// turn), and `ϑ̇ = q`.
+    pub stiffness_matrix: Matrix4<f64>,
+    /// `E⁻¹ A`.
+    pub matrix: Matrix4<f64>,
+    /// Its eigenvalues (those of `det(A − s E) = 0`), sorted by |s|.
+    pub eigenvalues: Vec<Complex64>,
+    /// The phugoid: the pair of smaller |s|.
+    pub phugoid: ModePair,
+    /// The short period: the pair of larger |s|.
+    pub short_period: ModePair,
+}
+
+/// The rigid-body residual `f(x, ẋ) − M ẋ` of the four longitudinal equations in body axes:
+/// force along a2, a3, moment about a1 through the c.g., and `q − ϑ̇`; `x = (v2, v3, q, ϑ)` the
+/// c.g. velocity (body axes), pitch rate and attitude, `aero` the aerodynamic (force, moment).
+#[allow(clippy::too_many_arguments)]
+fn body_residual<T: Scalar>(
+    aero: &(Vector3<T>, Vector3<T>),
+    x: &[T; 4],
+    xd: &[T; 4],
+    mass: &MassProperties,
+    gravity: f64,
+    thrust_line: &ResolvedThrust,
+    thrust: f64,
+) -> [T; 4] {
+    let (m, iyy) = (T::of(mass.mass), T::of(mass.pitch_inertia()));
+    let (v2, v3, q, th) = (x[0], x[1], x[2], x[3]);
+    let (s, c) = (th.sin(), th.cos());
+    let d = thrust_line.direction.map(T::of);
+    // Body components of the thrust direction: a follower turns with the body, a dead force
+    // keeps its level-flight-axes direction (body = R(ϑ)ᵀ level).
+    let db = if thrust_line.follows_body {
+        d
+    } else {
+        Vector3::new(d[0], c * d[1] + s * d[2], -s * d[1] + c * d[2])
+    };
+    let r = vec3::<T>(&(thrust_line.point - mass.cg));
+    let t = T::of(thrust);
+    let arm = r[1] * db[2] - r[2] * db[1];
+    let g = T::of(gravity);
+    [
+        aero.0[1] + t * db[1] - m * g * s - m * (xd[0] - q * v3),
+        aero.0[2] + t * db[2] - m * g * c - m * (xd[1] + q * v2),
+        aero.1[0] + t * arm - iyy * xd[2],
+        q - xd[3],
+    ]
+}
+
+/// The consistent linear longitudinal model of the rigid aircraft about `trim` (theory.md
+/// §10.2, with the loads of the full solver): the rigid-body equations in body axes about the
+/// c.g., `m (v̇ + ω × v) = F_aero + T + m g`, `I_yy q̇ = M_aero + M_T`, `ϑ̇ = q`, linearised about
+/// the trim (constant elevator and thrust), with the airloads of the trim's law summed over the
+/// lifting elements at their undeformed midpoints.
+///
+/// With [`Airloads::QuasiSteady`] (a trim by [`rigid_trim_with`]) every element's loads are
+/// [`crate::airloads::section_loads`], the function the full solver uses, with λ0 = 0 and the
+/// velocities, angular velocity and their rates of a rigid-body perturbation (u, w, q, ϑ and
+/// their rates) of the trimmed aircraft (see [`Airloads::QuasiSteady`]); their derivatives are
+/// taken by complex step, so the model has exactly the full solver's quasi-steady physics on a
+/// rigid structure: the lift `a0 w_3/4 V2` through the B-frame components, the suction and the
+/// profile drag along the chord, the flap terms at the trim deflection, the apparent mass
+/// (L_nc, the rate terms of M_ref) in the mass matrix E, the `(b/2) V2 Ω1` moment, the thrust
+/// along the body. With [`Airloads::Strip`] (a trim by [`rigid_trim`]) the strip loads by
+/// central differences, no rate terms: the eigenvalues are then those of [`longitudinal`] with
+/// [`DerivativeModel::StripTheory`] (the same model in other axes).
+///
+/// The eigenvalues solve `det(A − s E) = 0` (`E⁻¹ A`, 4x4). For the Patil aircraft
+/// (models/patil-aircraft.toml, 25 m/s) this gives the phugoid 0.2979 rad/s, ζ 0.0856 and the
+/// short period 4.8484 rad/s, ζ 0.9038, against 0.2980/0.0857 and 4.8492/0.9035 of the full
+/// solver for the nearly rigid aircraft with quasi-steady airloads (module test
+/// `consistent_model_against_the_full_solver`, which also tabulates the terms).
+pub fn consistent_longitudinal(
+    model: &Model,
+    trim: &RigidTrim,
+    options: &ConsistentOptions,
+) -> Result<ConsistentLongitudinal, RigidError> {
+    let mass = options
+        .mass
+        .clone()
+        .unwrap_or_else(|| beam_mass_properties(model));
+    if !positive(mass.mass) || !positive(mass.pitch_inertia()) {
+        return Err(RigidError::Degenerate("no mass or no pitch inertia"));
+    }
+    let fl = trim.flight;
+    let (u, g, rho) = (fl.speed, fl.gravity, fl.density);
+    let strips = strips(model, trim.setup.elevator);
+    let cg = mass.cg;
+    let (alpha, delta, thrust) = (trim.alpha, trim.elevator, trim.thrust);
+    // Trim point: y = (v2, v3, q, ϑ, v̇2, v̇3, q̇, ϑ̇).
+    let mut y0 = [0.0; 8];
+    y0[0] = u * alpha.cos();
+    y0[1] = -u * alpha.sin();
+    y0[3] = trim.pitch_attitude;
+    let terms = PetersTerms {
+        rates: options.apparent_mass,
+        rate_moment: options.apparent_mass_damping,
+    };
+    let split = |y: &[f64; 8]| {
+        (
+            [y[0], y[1], y[2], y[3]],
+            [y[4], y[5], y[6], y[7]],
+        )
+    };
+    // ∂R/∂y (4 x 8) and the aerodynamic part (3 x 6).
+    let mut jac = nalgebra::SMatrix::<f64, 4, 8>::zeros();
+    let mut jac_aero = nalgebra::SMatrix::<f64, 3, 6>::zeros();
+    match trim.airloads {
+        Airloads::QuasiSteady => {
+            let h = 1e-30;
+            for j in 0..8 {
+                let mut y = y0.map(|v| Complex64::new(v, 0.0));
+                y[j].im = h;
+                let v = Vector3::new(Complex64::new(0.0, 0.0), y[0], y[1]);
+                let w = Vector3::new(y[2], Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+                let vd = Vector3::new(Complex64::new(0.0, 0.0), y[4], y[5]);
+                let wd = Vector3::new(y[6], Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+                let mut aero = (Vector3::zeros(), Vector3::zeros());
+                for s in &strips {
+                    let (f, m) = peters_loads(
+                        s,
+                        &cg,
+                        rho,
+                        &v,
+                        &w,
+                        &vd,
+                        &wd,
+                        Complex64::new(delta, 0.0),
+                        terms,
+                    );
+                    aero.0 += f;
+                    aero.1 += m;
+                }
+                let x = [y[0], y[1], y[2], y[3]];
+                let xd = [y[4], y[5], y[6], y[7]];
+                let r = body_residual(&aero, &x, &xd, &mass, g, &trim.thrust_line, thrust);
+                for i in 0..4 {
+                    jac[(i, j)] = r[i].im / h;
+                }
+                if j != 3 && j != 7 {
+                    let k = if j < 3 { j } else { j - 1 };
+                    for (i, val) in [aero.0[1], aero.0[2], aero.1[0]].iter().enumerate() {
+                        jac_aero[(i, k)] = val.im / h;
+                    }
+                }
+            }
+        }
+        Airloads::Strip => {
+            let aero_at = |y: &[f64; 8]| {
+                let v = Vector3::new(0.0, y[0], y[1]);
+                strips.iter().fold(
+                    (Vector3::zeros(), Vector3::zeros()),
+                    |(fa, ma), s| {
+                        let (f, m) = strip_theory_loads(s, &cg, &v, y[2], delta, rho);
+                        (fa + f, ma + m)
+                    },
+                )
+            };
+            let eval = |y: &[f64; 8]| {
+                let (x, xd) = split(y);
+                let aero = aero_at(y);
+                (
+                    body_residual(&aero, &x, &xd, &mass, g, &trim.thrust_line, thrust),
+                    [aero.0[1], aero.0[2], aero.1[0]],
+                )
+            };
+            for j in 0..8 {
+                let h = if j < 2 { 1e-6 * u } else { 1e-6 };
+                let (mut yp, mut ym) = (y0, y0);
+                yp[j] += h;
+                ym[j] -= h;
+                let ((rp, ap), (rm, am)) = (eval(&yp), eval(&ym));
+                for i in 0..4 {
+                    jac[(i, j)] = (rp[i] - rm[i]) / (2.0 * h);
+                }
+                if j < 3 {
+                    for i in 0..3 {
+                        jac_aero[(i, j)] = (ap[i] - am[i]) / (2.0 * h);
+                    }
+                }
+            }
+        }
+    }
+    let stiffness_matrix: Matrix4<f64> = jac.fixed_view::<4, 4>(0, 0).into_owned();
+    let mass_matrix: Matrix4<f64> = -jac.fixed_view::<4, 4>(0, 4).into_owned();
+    let matrix = mass_matrix
+        .try_inverse()
+        .ok_or(RigidError::Degenerate("a singular mass matrix"))?
+        * stiffness_matrix;
+    let (eigenvalues, phugoid, short_period) = longitudinal_modes(&matrix)?;
+    Ok(ConsistentLongitudinal {
+        airloads: trim.airloads,
+        options: options.clone(),
+        speed: u,
+        gravity: g,
+        mass: mass.mass,
+        pitch_inertia: mass.pitch_inertia(),
+        aero: AeroDerivatives {
+            state: jac_aero.fixed_view::<3, 3>(0, 0).into_owned(),
+            rate: jac_aero.fixed_view::<3, 3>(0, 3).into_owned(),
+        },
+        mass_matrix,
+        stiffness_matrix,
+        matrix,
+        eigenvalues,
+        phugoid,
+        short_period,
     })
 }
 
@@ -2236,5 +2709,247 @@ mod tests {
         let t2 = rigid_trim(&model, &flight(), &through_cg).unwrap();
         assert!((t2.thrust_line.direction - Vector3::y()).norm() < 1e-15);
         assert!((t2.thrust - level.thrust).abs() < 0.01);
+    }
+
+    /// The Patil aircraft of models/patil-aircraft.toml with deck overrides.
+    fn patil(overrides: &[&str]) -> Model {
+        let sets: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        crate::deck::read_str(
+            crate::deck::PATIL_AIRCRAFT,
+            crate::deck::PATIL_AIRCRAFT_NAME,
+            &sets,
+        )
+        .unwrap()
+        .to_model()
+        .unwrap()
+    }
+
+    /// The nearly rigid aircraft with quasi-steady airloads, as the full solver's numbers of
+    /// `consistent_model_against_the_full_solver` were computed.
+    const RIGID_QUASI_STEADY: [&str; 5] = [
+        "structure.stiffness_factor=1e4",
+        "members.left_wing.aero.inflow_states=0",
+        "members.right_wing.aero.inflow_states=0",
+        "members.htail.aero.inflow_states=0",
+        "members.vtail.aero.inflow_states=0",
+    ];
+
+    fn trim_of(model: &Model, law: Airloads) -> RigidTrim {
+        let setup = TrimSetup::by_name(model, "elevator", "thrust").unwrap();
+        rigid_trim_with(model, &SteadyFlight::from_model(model), &setup, law).unwrap()
+    }
+
+    /// Eigenvalues of two models, sorted alike, within `tol` of each other relative to |s|.
+    fn same_roots(a: &[Complex64], b: &[Complex64], tol: f64) -> f64 {
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).norm() / y.norm().max(1e-3))
+            .fold(0.0, f64::max);
+        assert!(worst < tol, "{a:?} vs {b:?}");
+        worst
+    }
+
+    fn pair4(ph: &ModePair, sp: &ModePair) -> [f64; 4] {
+        [ph.omega_n, ph.zeta, sp.omega_n, sp.zeta]
+    }
+
+    #[test]
+    fn consistent_model_reproduces_the_strip_theory_4x4() {
+        // Two code paths for one model: the body-axis E ẋ = A x of consistent_longitudinal
+        // (derivatives of the loads in v2, v3, q, gravity and ω × v as rigid-body terms) and the
+        // stability-axis 4x4 of longitudinal (derivatives in U, α, q) agree to the differencing
+        // error when they linearise the same loads with the same mass.
+        for law in [Airloads::Strip, Airloads::QuasiSteady] {
+            let model = hale_aircraft(8);
+            let t = trim_of(&model, law);
+            let st = longitudinal(
+                &model,
+                &t,
+                &LongitudinalOptions {
+                    derivatives: DerivativeModel::StripTheory,
+                    mass: None,
+                },
+            )
+            .unwrap();
+            let c = consistent_longitudinal(
+                &model,
+                &t,
+                &ConsistentOptions {
+                    apparent_mass: false,
+                    mass: Some(t.mass.clone()),
+                    ..ConsistentOptions::default()
+                },
+            )
+            .unwrap();
+            let worst = same_roots(&c.eigenvalues, &st.eigenvalues, 1e-7);
+            println!(
+                "{law:?}: consistent {:?}, strip 4x4 {:?}, worst {worst:.1e}",
+                c.eigenvalues, st.eigenvalues
+            );
+            // Without apparent mass E is the rigid-body mass.
+            let e = Matrix4::from_diagonal(&nalgebra::Vector4::new(
+                t.mass.mass,
+                t.mass.mass,
+                t.mass.pitch_inertia(),
+                1.0,
+            ));
+            assert!((c.mass_matrix - e).norm() < 1e-12 * e.norm());
+        }
+        // Small angles (a light aircraft, α ≈ 0.5°, no drag): the full solver's loads are the
+        // strip theory to first order in α, and so are the two linear models.
+        let mut model = hale_aircraft(8);
+        model.gravity /= 16.0;
+        for el in &mut model.elements {
+            if let Some(a) = el.aero.as_mut() {
+                a.cd0 = 0.0;
+                if let Some(f) = a.flap.as_mut() {
+                    f.cd_delta = 0.0;
+                }
+            }
+        }
+        let ts = trim_of(&model, Airloads::Strip);
+        let tq = trim_of(&model, Airloads::QuasiSteady);
+        let opts = ConsistentOptions {
+            apparent_mass: false,
+            apparent_mass_damping: false,
+            mass: Some(ts.mass.clone()),
+        };
+        let cs = consistent_longitudinal(&model, &ts, &opts).unwrap();
+        let cq = consistent_longitudinal(&model, &tq, &opts).unwrap();
+        println!(
+            "small angle: alpha {:.4}° / {:.4}°; strip {:?}; quasi-steady {:?}",
+            ts.alpha.to_degrees(),
+            tq.alpha.to_degrees(),
+            pair4(&cs.phugoid, &cs.short_period),
+            pair4(&cq.phugoid, &cq.short_period)
+        );
+        let worst = same_roots(&cq.eigenvalues, &cs.eigenvalues, 1e-2);
+        println!("small angle: worst root difference {worst:.2e}");
+    }
+
+    #[test]
+    fn consistent_model_against_the_full_solver() {
+        let model = patil(&RIGID_QUASI_STEADY);
+        let ts = trim_of(&model, Airloads::Strip);
+        let tq = trim_of(&model, Airloads::QuasiSteady);
+        for (name, t) in [("strip", &ts), ("quasi-steady", &tq)] {
+            println!(
+                "{name:12} trim: alpha {:.4}° elevator {:.4}° thrust {:.4} N (residual {:.1e})",
+                t.alpha.to_degrees(),
+                t.elevator.to_degrees(),
+                t.thrust,
+                t.residual
+            );
+        }
+        println!("full solver trim: pitch 7.2690° elevator -9.0437° thrust 11.3806 N");
+        let full = [0.2980, 0.0857, 4.8492, 0.9035];
+        let c = consistent_longitudinal(&model, &tq, &ConsistentOptions::default()).unwrap();
+        let got = pair4(&c.phugoid, &c.short_period);
+        println!("consistent: {got:.4?}; eigenvalues {:?}", c.eigenvalues);
+        println!("full solver: {full:?}");
+        println!("E = {}A = {}", c.mass_matrix, c.stiffness_matrix);
+        println!("aero state {} aero rate {}", c.aero.state, c.aero.rate);
+        println!(
+            "mass {:.4} I_yy beam {:.4} distributed {:.4}",
+            c.mass,
+            c.pitch_inertia,
+            tq.mass.pitch_inertia()
+        );
+        // The terms, one at a time.
+        let dev = |x: [f64; 4]| {
+            let d = [0, 1, 2, 3].map(|k| 100.0 * (x[k] / full[k] - 1.0));
+            format!(
+                "{:.4} {:.4} {:.4} {:.4}   ({:+.2} {:+.2} {:+.2} {:+.2}) %",
+                x[0], x[1], x[2], x[3], d[0], d[1], d[2], d[3]
+            )
+        };
+        let row = |name: &str, x: [f64; 4]| println!("{name:58} {}", dev(x));
+        let lon = |t: &RigidTrim, d| {
+            let l = longitudinal(
+                &model,
+                t,
+                &LongitudinalOptions {
+                    derivatives: d,
+                    mass: None,
+                },
+            )
+            .unwrap();
+            pair4(&l.phugoid, &l.short_period)
+        };
+        let cons = |m: &Model, t: &RigidTrim, am: bool, amd: bool, beam: bool| {
+            let o = ConsistentOptions {
+                apparent_mass: am,
+                apparent_mass_damping: amd,
+                mass: if beam { None } else { Some(t.mass.clone()) },
+            };
+            let l = consistent_longitudinal(m, t, &o).unwrap();
+            pair4(&l.phugoid, &l.short_period)
+        };
+        println!("{:58} w_ph   z_ph   w_sp   z_sp    (against the full solver)", "");
+        row("full solver", full);
+        row("§10.2 closed forms, strip trim", lon(&ts, DerivativeModel::default()));
+        row("exact strip derivatives, strip trim", lon(&ts, DerivativeModel::StripTheory));
+        println!("cumulative:");
+        row("strip law (consistent, no rates, distributed I_yy)", cons(&model, &ts, false, false, false));
+        row("+ the full solver's loads (quasi-steady law, its trim)", cons(&model, &tq, false, false, false));
+        row("+ the beam elements' I_yy (no μL³/12)", cons(&model, &tq, false, false, true));
+        row("+ the (b/2) V2 Ω1 moment", cons(&model, &tq, false, true, true));
+        row("+ the apparent mass = consistent model", cons(&model, &tq, true, true, true));
+        // The apparent mass, entry by entry of E (the rest as in the consistent model).
+        let e_rb = Matrix4::from_diagonal(&nalgebra::Vector4::new(c.mass, c.mass, c.pitch_inertia, 1.0));
+        let added = c.mass_matrix - e_rb;
+        let with = |keep: &[(usize, usize)]| {
+            let mut e = e_rb;
+            for &(i, j) in keep {
+                e[(i, j)] += added[(i, j)];
+            }
+            let (_, ph, sp) = longitudinal_modes(&(e.try_inverse().unwrap() * c.stiffness_matrix)).unwrap();
+            pair4(&ph, &sp)
+        };
+        println!("apparent mass alone, entry by entry:");
+        row("no apparent mass", with(&[]));
+        row(&format!("heave only, -Z_wdot = {:.4} kg", added[(1, 1)]), with(&[(1, 1)]));
+        row(&format!("pitch only, -M_qdot = {:.4} kg m²", added[(2, 2)]), with(&[(2, 2)]));
+        row(&format!("coupling only, {:.4} kg m", added[(1, 2)]), with(&[(1, 2), (2, 1)]));
+        row("all", with(&[(1, 1), (2, 2), (1, 2), (2, 1)]));
+        // The lift law: what of "strip -> quasi-steady" is the suction (re-trimmed).
+        let mut no_suction = model.clone();
+        for el in &mut no_suction.elements {
+            if let Some(a) = el.aero.as_mut() {
+                a.suction_efficiency = 0.0;
+            }
+        }
+        let tn = trim_of(&no_suction, Airloads::QuasiSteady);
+        println!(
+            "without suction: trim alpha {:.4}° elevator {:.4}° thrust {:.4} N",
+            tn.alpha.to_degrees(),
+            tn.elevator.to_degrees(),
+            tn.thrust
+        );
+        row("quasi-steady, no suction, no rates, distributed", cons(&no_suction, &tn, false, false, false));
+        row("quasi-steady, no suction, everything else", cons(&no_suction, &tn, true, true, true));
+    }
+
+    #[test]
+    #[ignore]
+    fn zz_temporary_full_solver() {
+        use crate::flight::{first_of, FlightModeKind, FreeFlight};
+        for sf in ["1e4", "1e5", "1e3"] {
+            let mut ov: Vec<&str> = RIGID_QUASI_STEADY[1..].to_vec();
+            let f = format!("structure.stiffness_factor={sf}");
+            ov.push(&f);
+            let model = patil(&ov);
+            let ff = FreeFlight::new(&model, &crate::system::SystemOptions::default()).unwrap();
+            let inputs = ff.trim_system.operating_point().clone();
+            let t = ff.trim(&inputs, &crate::static_solve::SteadyParams::default(), None).unwrap();
+            let modes = ff.flight_modes(&t, 40).unwrap();
+            let ph = first_of(&modes, FlightModeKind::Phugoid).unwrap().eigenvalue;
+            let sp = first_of(&modes, FlightModeKind::ShortPeriod).unwrap().eigenvalue;
+            println!(
+                "sf {sf}: pitch {:.5}° controls {:?}; phugoid {ph:.6} |s| {:.5} z {:.5}; short {sp:.6} |s| {:.5} z {:.5}",
+                t.pitch.to_degrees(), t.controls, ph.norm(), -ph.re / ph.norm(), sp.norm(), -sp.re / sp.norm()
+            );
+        }
     }
 }

@@ -92,6 +92,9 @@ pub const NEUTRAL_ROOT: f64 = 1e-5;
 /// Rigid share above which a root is a flight-dynamics root.
 pub const RIGID_SHARE: f64 = 0.5;
 
+/// Smallest rigid share of a short period that couples with wing bending.
+pub const COUPLED_SHORT_PERIOD_SHARE: f64 = 0.2;
+
 /// The rigid-motion part of an eigenvector.
 struct RigidFit {
     translation: Vector3<Complex64>,
@@ -264,9 +267,10 @@ pub fn flight_modes(
             (
                 FlightModeKind::Elastic,
                 format!(
-                    "elastic {} ({:.0} % rigid-body motion)",
+                    "elastic {} ({:.0} % rigid-body motion, {:.0} % of it longitudinal)",
                     describe_participation(&m.participation),
-                    100.0 * fit.rigid_fraction
+                    100.0 * fit.rigid_fraction,
+                    100.0 * longitudinal_fraction
                 ),
             )
         } else if longitudinal_fraction >= 0.5 {
@@ -320,10 +324,11 @@ pub fn flight_modes(
             name,
             eigenvalue: s,
             frequency_rad_s: s.norm(),
-            damping_ratio: if s.norm() > 0.0 {
-                -s.re / s.norm()
-            } else {
+            // A neutral root has no damping to speak of (its |s| is rounding).
+            damping_ratio: if name == FlightModeKind::Neutral || s.norm() == 0.0 {
                 0.0
+            } else {
+                -s.re / s.norm()
             },
             description,
             rigid_fraction: fit.rigid_fraction,
@@ -331,6 +336,67 @@ pub fn flight_modes(
             vector: p.vector,
             bank_dominant,
         });
+    }
+    // In a flexible aircraft the short period couples with wing bending and may hold less than
+    // half rigid motion: then the oscillatory root with the largest rigid share among those
+    // whose rigid part is longitudinal is the short period (if at least a fifth of its motion
+    // is rigid).
+    if first_of(&out, FlightModeKind::ShortPeriod).is_none() {
+        let candidate = (0..out.len())
+            .filter(|&i| {
+                let m = &out[i];
+                m.name == FlightModeKind::Elastic
+                    && oscillatory(m.eigenvalue)
+                    && m.longitudinal_fraction >= 0.5
+                    && m.rigid_fraction >= COUPLED_SHORT_PERIOD_SHARE
+            })
+            .max_by(|&a, &b| out[a].rigid_fraction.total_cmp(&out[b].rigid_fraction));
+        if let Some(i) = candidate {
+            out[i].name = FlightModeKind::ShortPeriod;
+            out[i].description = format!(
+                "short period coupled with wing bending ({:.0} % rigid-body motion, \
+                 longitudinal); {}",
+                100.0 * out[i].rigid_fraction,
+                out[i].description
+            );
+        }
+    }
+    // The zero root is degenerate (three translations, and heading in a Jordan chain with the
+    // side translation): keep only neutral eigenvectors that are independent of the earlier
+    // ones, so the list holds one entry per independent neutral motion.
+    let mut basis: Vec<Vec<Complex64>> = Vec::new();
+    out.retain(|m| {
+        if m.name != FlightModeKind::Neutral {
+            return true;
+        }
+        let mut v = m.vector.clone();
+        let norm0 = v.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
+        for b in &basis {
+            let dot: Complex64 = b.iter().zip(&v).map(|(p, q)| p.conj() * q).sum();
+            for (vi, bi) in v.iter_mut().zip(b) {
+                *vi -= dot * bi;
+            }
+        }
+        let norm = v.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
+        if norm <= 1e-6 * norm0 {
+            return false;
+        }
+        basis.push(v.into_iter().map(|c| c / norm).collect());
+        true
+    });
+    // Complex lateral roots: the slowest is the Dutch roll; a faster one is an inflow lag
+    // oscillating with the roll.
+    let mut dutch_roll_seen = false;
+    let mut by_frequency: Vec<usize> = (0..out.len()).collect();
+    by_frequency.sort_by(|&a, &b| out[a].frequency_rad_s.total_cmp(&out[b].frequency_rad_s));
+    for i in by_frequency {
+        if out[i].name == FlightModeKind::DutchRoll {
+            if dutch_roll_seen {
+                out[i].name = FlightModeKind::Aero;
+                out[i].description.push_str(" (inflow lag oscillating with roll)");
+            }
+            dutch_roll_seen = true;
+        }
     }
     // Real lateral roots: the slowest is the spiral; the fastest that is mostly bank is the roll
     // subsidence; the others are inflow lags that carry lateral motion.

@@ -35,6 +35,13 @@ pub struct TrimSolution {
     pub angle_of_attack: f64,
 }
 
+/// Largest root angle of attack of a trim [rad] (25°): beyond it the attached-flow airloads are
+/// meaningless (stall; ONERA dynamic stall is not in the trim).
+pub const MAX_TRIM_ANGLE_OF_ATTACK: f64 = 25.0 * std::f64::consts::PI / 180.0;
+
+/// Largest flap deflection of a trim [rad] (30°): the table-form flap increments are linear.
+pub const MAX_FLAP_DEFLECTION: f64 = 30.0 * std::f64::consts::PI / 180.0;
+
 /// Strip-theory estimate of the trim angle of attack [rad]: the weight over q Σ a0 S cos² of the
 /// lifting elements whose lift direction is near the vertical, without camber or tail download;
 /// 0 without air or lift. A start for Newton, nothing more.
@@ -95,7 +102,7 @@ pub fn trim(
         static_solve::solve_at(system, inputs, &params, Some(x0)).map_err(|e| match e {
             SolveError::NotConverged { .. } | SolveError::SingularJacobian { .. } => {
                 SolveError::TrimFailed {
-                    detail: format!("{e}"),
+                    detail: format!("{e}; {}", unmet_condition(system, inputs, &params, x0)),
                 }
             }
             e => e,
@@ -103,6 +110,33 @@ pub fn trim(
     let controls = system.control_values(&steady.x);
     let attitude = rotation_vector(&system.node_state(&steady.x, reference).theta);
     let pitch = attitude[0];
+    let angle_of_attack = pitch - flight_path_angle(inputs);
+    // A converged trim outside the range of the models is not an answer.
+    if angle_of_attack.abs() > MAX_TRIM_ANGLE_OF_ATTACK {
+        return Err(SolveError::TrimFailed {
+            detail: format!(
+                "Newton converged, but at a root angle of attack of {:.1} deg, beyond the \
+                 ±{:.0} deg in which the attached-flow airloads hold (the aircraft cannot fly \
+                 level at {:.3} m/s)",
+                angle_of_attack.to_degrees(),
+                MAX_TRIM_ANGLE_OF_ATTACK.to_degrees(),
+                inputs.flight.speed()
+            ),
+        });
+    }
+    for (k, &v) in controls.iter().enumerate() {
+        if system.control_is_flap(k) && v.abs() > MAX_FLAP_DEFLECTION {
+            return Err(SolveError::TrimFailed {
+                detail: format!(
+                    "Newton converged, but with {} at {:.1} deg, beyond the ±{:.0} deg in which \
+                     the table-form flap model holds",
+                    system.control_name(k),
+                    v.to_degrees(),
+                    MAX_FLAP_DEFLECTION.to_degrees()
+                ),
+            });
+        }
+    }
     Ok(TrimSolution {
         inputs: Inputs {
             controls: controls.clone(),
@@ -111,9 +145,38 @@ pub fn trim(
         controls,
         attitude,
         pitch,
-        angle_of_attack: pitch - flight_path_angle(inputs),
+        angle_of_attack,
         steady,
     })
+}
+
+/// The worst equation after one full-load Newton attempt from `x0`, and the trimmed controls
+/// there: what a failed trim could not meet.
+fn unmet_condition(system: &System, inputs: &Inputs, params: &SteadyParams, x0: &[f64]) -> String {
+    use crate::newton::Problem;
+    let problem = static_solve::SteadyProblem::new(system, inputs.clone());
+    let Ok(st) = static_solve::structure(system) else {
+        return "no Jacobian structure".into();
+    };
+    let mut x = x0.to_vec();
+    let _ = crate::newton::solve(&problem, &st, &mut x, &params.newton);
+    let mut r = vec![0.0; system.len()];
+    problem.residual(&x, &mut r);
+    let (worst, size) = r
+        .iter()
+        .enumerate()
+        .fold((0, 0.0f64), |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b });
+    let controls: Vec<String> = system
+        .control_values(&x)
+        .iter()
+        .enumerate()
+        .map(|(k, v)| format!("{} = {v:.4e}", system.control_name(k)))
+        .collect();
+    format!(
+        "the worst unmet equation is that of {} (scaled residual {size:.2e}), with {}",
+        system.unknown_name(worst),
+        controls.join(", ")
+    )
 }
 
 /// Flight-path angle of the frame velocity above the horizontal plane a1-a2 [rad].

@@ -57,6 +57,8 @@ pub struct System {
     trim: bool,
     /// The trim reference node of the model, if it has a trim.
     trim_reference: Option<usize>,
+    /// Name of each control and whether it is a flap (else a force).
+    control_kinds: Vec<(String, bool)>,
     /// a0 ΔL c and the undeformed lift direction b3 (a) of every lifting element.
     lifting: Vec<(f64, Vector3<f64>)>,
 }
@@ -475,6 +477,11 @@ impl System {
             controls,
             trim: trim.is_some(),
             trim_reference: model.trim.as_ref().map(|t| t.reference_node),
+            control_kinds: model
+                .controls
+                .iter()
+                .map(|c| (c.name.clone(), c.kind == crate::model::ControlKind::Flap))
+                .collect(),
             lifting: model
                 .elements
                 .iter()
@@ -662,6 +669,16 @@ impl System {
         for (i, v) in self.controls.clone().zip(values) {
             x[i] = v / cs[i];
         }
+    }
+
+    /// Name of control `k`.
+    pub fn control_name(&self, k: usize) -> &str {
+        &self.control_kinds[k].0
+    }
+
+    /// True if control `k` is a flap (its value an angle), false for a force.
+    pub fn control_is_flap(&self, k: usize) -> bool {
+        self.control_kinds[k].1
     }
 
     /// The trim reference node of the model (whether or not this system solves the trim).
