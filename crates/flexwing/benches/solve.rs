@@ -117,7 +117,47 @@ fn bench_stability(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench_stability, bench_time_step);
+/// The free-flying Patil aircraft (issue 9): one trim, the Fig. 10 sweep (two curves, 0.5 m/s
+/// steps), flight modes at one speed.
+fn bench_aircraft(c: &mut Criterion) {
+    use flexwing::flight::FreeFlight;
+    let load = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let d = flexwing::deck::read_str(
+            flexwing::deck::PATIL_AIRCRAFT,
+            flexwing::deck::PATIL_AIRCRAFT_NAME,
+            &sets,
+        )
+        .unwrap();
+        let m = d.to_model().unwrap();
+        let ff = FreeFlight::new(&m, &d.system_options(true)).unwrap();
+        (m, ff)
+    };
+    let (flexible_model, flexible) = load(&[]);
+    let (rigid_model, rigid) = load(&["structure.stiffness_factor=1e4"]);
+    let params = SteadyParams::default();
+    let mut g = c.benchmark_group("aircraft");
+    g.sample_size(20);
+    let at25 = flexible.trim_system.operating_point().clone();
+    g.bench_function("trim_flexible_25ms", |b| {
+        b.iter(|| flexible.trim(&at25, &params, None).unwrap())
+    });
+    let speeds: Vec<f64> = (0..=30).map(|i| 20.0 + 0.5 * i as f64).collect();
+    g.bench_function("fig10_sweep_two_curves_31_speeds", |b| {
+        b.iter(|| {
+            let f = flexible.sweep(&flexible_model, &at25, &speeds, &params);
+            let r = rigid.sweep(&rigid_model, &at25, &speeds, &params);
+            (f.points.len(), r.points.len())
+        })
+    });
+    let t = flexible.trim(&at25, &params, None).unwrap();
+    g.bench_function("flight_modes_40_roots_25ms", |b| {
+        b.iter(|| flexible.flight_modes(&t, 40).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_stability, bench_time_step, bench_aircraft);
 criterion_main!(benches);
 
 /// One implicit-midpoint time step of the wing with airloads at 25 m/s (6 inflow states per

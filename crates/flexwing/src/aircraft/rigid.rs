@@ -14,6 +14,12 @@
 //! 3. [`longitudinal`]: the stability-axis dimensional derivatives of theory.md §10.2, the 4x4
 //!    longitudinal matrix in (u, α, q, ϑ), its eigenvalues, the phugoid and short period, and the
 //!    closed forms (10.1)-(10.3).
+//! 4. [`consistent_longitudinal`]: the linear rigid-aircraft model with exactly the full solver's
+//!    quasi-steady airloads ([`crate::airloads::section_loads`] with λ0 = 0, complex-step
+//!    derivatives, apparent mass in a mass matrix), about the trim of those loads
+//!    ([`rigid_trim_with`], [`Airloads::QuasiSteady`]), with the beam elements' mass
+//!    ([`beam_mass_properties`]): what the full free-flight analysis of a (nearly) rigid
+//!    aircraft must reproduce.
 //!
 //! ```
 //! # use flexwing::aircraft::rigid::*;
@@ -39,7 +45,10 @@
 //! the trimmed elevator and thrust (held at zero). The lift coefficient is `a0 α_l`; the Peters
 //! loads of [`crate::airloads`] with full leading-edge suction give `a0 sin α_l` normal to the
 //! air (0.27 % less at 7.25°) and put the profile drag along the chord, so a rigid trim of the
-//! full code differs from this one in the third digit of α.
+//! full code differs from this one in the third digit of α. Items 2 and 3 with
+//! [`Airloads::QuasiSteady`] use those loads instead (still without the rate terms); item 4
+//! adds the apparent mass, and agrees with the full solver to 1e-4 (see
+//! [`consistent_longitudinal`]).
 //!
 //! # Against theory.md §10.2 (the aircraft of §4.1, §4.4 at 25 m/s; module tests)
 //!
@@ -182,7 +191,7 @@ pub fn mass_properties(model: &Model) -> MassProperties {
 /// the rotary inertia `L C^{ab} J_cg C^{abT}` only, without the `μ L³/12` of its length that
 /// [`mass_properties`] adds; lumped masses are smeared rigidly into an element (exact). Mass and
 /// c.g. are those of [`mass_properties`]; the inertia differs by `Σ μ L³/12 (I − b1 b1ᵀ)` (for
-/// the aircraft of theory.md §4.1 with 4 boom and 2 fin elements, 0.43 kg m² of I_yy, 0.15 %).
+/// the aircraft of theory.md §4.1 with 4 boom and 2 fin elements, 0.443 kg m² of I_yy, 0.15 %).
 pub fn beam_mass_properties(model: &Model) -> MassProperties {
     mass_properties_with(model, false)
 }
@@ -570,7 +579,17 @@ fn strip_loads(
         Airloads::QuasiSteady => {
             let z = Vector3::zeros();
             let omega = Vector3::new(q, 0.0, 0.0);
-            peters_loads(s, cg, density, &v_body, &omega, &z, &z, delta, PetersTerms::ALL)
+            peters_loads(
+                s,
+                cg,
+                density,
+                &v_body,
+                &omega,
+                &z,
+                &z,
+                delta,
+                PetersTerms::ALL,
+            )
         }
     }
 }
@@ -654,16 +673,7 @@ fn peters_loads<T: Scalar>(
     } else {
         (Vector3::zeros(), Vector3::zeros())
     };
-    let (fb, mut mb) = section_loads(
-        &s.aero,
-        density,
-        &vel,
-        &omg,
-        &veld,
-        &omgd,
-        T::zero(),
-        delta,
-    );
+    let (fb, mut mb) = section_loads(&s.aero, density, &vel, &omg, &veld, &omgd, T::zero(), delta);
     if !terms.rate_moment {
         let b = s.aero.semichord;
         mb[0] += T::of(std::f64::consts::PI * density * b * b * 0.5 * b) * vel[1] * omg[0];
@@ -853,10 +863,10 @@ pub fn rigid_trim(
 /// [`rigid_trim`] with the airload law `airloads`. With [`Airloads::QuasiSteady`] this is the
 /// rigid trim of the full solver's own airloads ([`crate::airloads::section_loads`], λ0 = 0):
 /// the starting point of [`consistent_longitudinal`]. For the aircraft of
-/// models/patil-aircraft.toml at 25 m/s it gives α = 7.2679°, δ = −9.0431°, T = 11.3811 N
-/// against the full solver's 7.2690°, −9.0437°, 11.3806 N for the nearly rigid aircraft
-/// (stiffness x1e4); the strip law gives 7.2378°, −9.0400°, 11.6564 N (module test
-/// `consistent_model_against_the_full_solver`).
+/// models/patil-aircraft.toml at 25 m/s it gives α = 7.26921°, δ = −9.04397°, T = 11.38068 N
+/// against the full solver's 7.26895°, −9.04373°, 11.38064 N for the nearly rigid aircraft
+/// (stiffness x1e4; x1e5: 7.26918°, −9.04394°, 11.38068 N); the strip law gives 7.2381°,
+/// −9.0392°, 11.6600 N (module test `consistent_model_against_the_full_solver`).
 pub fn rigid_trim_with(
     model: &Model,
     flight: &SteadyFlight,
@@ -1579,11 +1589,32 @@ fn body_residual<T: Scalar>(
 /// central differences, no rate terms: the eigenvalues are then those of [`longitudinal`] with
 /// [`DerivativeModel::StripTheory`] (the same model in other axes).
 ///
-/// The eigenvalues solve `det(A − s E) = 0` (`E⁻¹ A`, 4x4). For the Patil aircraft
-/// (models/patil-aircraft.toml, 25 m/s) this gives the phugoid 0.2979 rad/s, ζ 0.0856 and the
-/// short period 4.8484 rad/s, ζ 0.9038, against 0.2980/0.0857 and 4.8492/0.9035 of the full
-/// solver for the nearly rigid aircraft with quasi-steady airloads (module test
-/// `consistent_model_against_the_full_solver`, which also tabulates the terms).
+/// The eigenvalues solve `det(A − s E) = 0` (`E⁻¹ A`, 4x4).
+///
+/// For the Patil aircraft (models/patil-aircraft.toml, 25 m/s) this gives the phugoid
+/// s = −0.025556 ± 0.296917i (0.29802 rad/s, ζ 0.08575) and the short period
+/// s = −4.380907 ± 2.078049i (4.84878 rad/s, ζ 0.90351). The full solver with quasi-steady
+/// airloads (`inflow_states = 0`) gives −0.025553 ± 0.296929i and −4.381355 ± 2.078015i for the
+/// nearly rigid aircraft (stiffness x1e4), −0.025556 ± 0.296918i and −4.380952 ± 2.078045i at
+/// x1e5: it converges to this model as the structure stiffens (the differences fall as
+/// 1/stiffness). What each term does (module test `consistent_model_against_the_full_solver`;
+/// ω_ph, ζ_ph, ω_sp, ζ_sp):
+///
+/// | model | ω_ph | ζ_ph | ω_sp | ζ_sp |
+/// |---|---|---|---|---|
+/// | §10.2 closed forms ([`longitudinal`] default) | 0.2932 | 0.0835 | 5.0848 | 0.8850 |
+/// | exact strip derivatives ([`DerivativeModel::StripTheory`]) | 0.2974 | 0.0829 | 5.0054 | 0.8983 |
+/// | full solver's loads, no rate terms, `μL³/12` in I_yy | 0.2989 | 0.0855 | 4.9770 | 0.8971 |
+/// | + the beam elements' I_yy (288.589, not 289.032) | 0.2989 | 0.0855 | 4.9808 | 0.8973 |
+/// | + the `(b/2) V2 Ω1` moment | 0.2980 | 0.0864 | 4.9959 | 0.8994 |
+/// | + the apparent mass: this model | 0.2980 | 0.0858 | 4.8488 | 0.9035 |
+/// | full solver, stiffness x1e4 | 0.2980 | 0.0857 | 4.8492 | 0.9035 |
+///
+/// Of the apparent mass (E − diag(m, m, I_yy, 1)): heave `−∂F3/∂ẇ` = 2.322 kg (wing and tail
+/// πρb² per span) alone takes ω_sp from 4.996 to 4.920, the pitch `−∂M/∂q̇` = 8.608 kg m²
+/// (mostly the tail's 0.087 kg at its 9.9 m arm) alone to 4.924, the coupling (−0.565 kg m)
+/// nothing. The suction point matters for the phugoid damping through X_q: at the 3/4 chord
+/// instead of mid-chord ζ_ph is 0.0828.
 pub fn consistent_longitudinal(
     model: &Model,
     trim: &RigidTrim,
@@ -1610,12 +1641,7 @@ pub fn consistent_longitudinal(
         rates: options.apparent_mass,
         rate_moment: options.apparent_mass_damping,
     };
-    let split = |y: &[f64; 8]| {
-        (
-            [y[0], y[1], y[2], y[3]],
-            [y[4], y[5], y[6], y[7]],
-        )
-    };
+    let split = |y: &[f64; 8]| ([y[0], y[1], y[2], y[3]], [y[4], y[5], y[6], y[7]]);
     // ∂R/∂y (4 x 8) and the aerodynamic part (3 x 6).
     let mut jac = nalgebra::SMatrix::<f64, 4, 8>::zeros();
     let mut jac_aero = nalgebra::SMatrix::<f64, 3, 6>::zeros();
@@ -1662,13 +1688,12 @@ pub fn consistent_longitudinal(
         Airloads::Strip => {
             let aero_at = |y: &[f64; 8]| {
                 let v = Vector3::new(0.0, y[0], y[1]);
-                strips.iter().fold(
-                    (Vector3::zeros(), Vector3::zeros()),
-                    |(fa, ma), s| {
+                strips
+                    .iter()
+                    .fold((Vector3::zeros(), Vector3::zeros()), |(fa, ma), s| {
                         let (f, m) = strip_theory_loads(s, &cg, &v, y[2], delta, rho);
                         (fa + f, ma + m)
-                    },
-                )
+                    })
             };
             let eval = |y: &[f64; 8]| {
                 let (x, xd) = split(y);
@@ -2824,7 +2849,7 @@ mod tests {
             pair4(&cs.phugoid, &cs.short_period),
             pair4(&cq.phugoid, &cq.short_period)
         );
-        let worst = same_roots(&cq.eigenvalues, &cs.eigenvalues, 1e-2);
+        let worst = same_roots(&cq.eigenvalues, &cs.eigenvalues, 1e-3);
         println!("small angle: worst root difference {worst:.2e}");
     }
 
@@ -2856,6 +2881,10 @@ mod tests {
             c.pitch_inertia,
             tq.mass.pitch_inertia()
         );
+        // The beam elements carry no μL³/12: 4 boom elements of 2.5 m and 2 fin elements of
+        // 1.25 m (0.08 kg/m) lack 0.08 (4 x 2.5³ + 2 x 1.25³) / 12 kg m² of I_yy.
+        let spread = 0.08 * (4.0 * 2.5f64.powi(3) + 2.0 * 1.25f64.powi(3)) / 12.0;
+        assert!((tq.mass.pitch_inertia() - c.pitch_inertia - spread).abs() < 1e-9);
         // The terms, one at a time.
         let dev = |x: [f64; 4]| {
             let d = [0, 1, 2, 3].map(|k| 100.0 * (x[k] / full[k] - 1.0));
@@ -2886,32 +2915,71 @@ mod tests {
             let l = consistent_longitudinal(m, t, &o).unwrap();
             pair4(&l.phugoid, &l.short_period)
         };
-        println!("{:58} w_ph   z_ph   w_sp   z_sp    (against the full solver)", "");
+        println!(
+            "{:58} w_ph   z_ph   w_sp   z_sp    (against the full solver)",
+            ""
+        );
         row("full solver", full);
-        row("§10.2 closed forms, strip trim", lon(&ts, DerivativeModel::default()));
-        row("exact strip derivatives, strip trim", lon(&ts, DerivativeModel::StripTheory));
+        row(
+            "§10.2 closed forms, strip trim",
+            lon(&ts, DerivativeModel::default()),
+        );
+        row(
+            "exact strip derivatives, strip trim",
+            lon(&ts, DerivativeModel::StripTheory),
+        );
         println!("cumulative:");
-        row("strip law (consistent, no rates, distributed I_yy)", cons(&model, &ts, false, false, false));
-        row("+ the full solver's loads (quasi-steady law, its trim)", cons(&model, &tq, false, false, false));
-        row("+ the beam elements' I_yy (no μL³/12)", cons(&model, &tq, false, false, true));
-        row("+ the (b/2) V2 Ω1 moment", cons(&model, &tq, false, true, true));
-        row("+ the apparent mass = consistent model", cons(&model, &tq, true, true, true));
+        row(
+            "strip law (consistent, no rates, distributed I_yy)",
+            cons(&model, &ts, false, false, false),
+        );
+        row(
+            "+ the full solver's loads (quasi-steady law, its trim)",
+            cons(&model, &tq, false, false, false),
+        );
+        row(
+            "+ the beam elements' I_yy (no μL³/12)",
+            cons(&model, &tq, false, false, true),
+        );
+        row(
+            "+ the (b/2) V2 Ω1 moment",
+            cons(&model, &tq, false, true, true),
+        );
+        row(
+            "+ the apparent mass = consistent model",
+            cons(&model, &tq, true, true, true),
+        );
         // The apparent mass, entry by entry of E (the rest as in the consistent model).
-        let e_rb = Matrix4::from_diagonal(&nalgebra::Vector4::new(c.mass, c.mass, c.pitch_inertia, 1.0));
+        let e_rb = Matrix4::from_diagonal(&nalgebra::Vector4::new(
+            c.mass,
+            c.mass,
+            c.pitch_inertia,
+            1.0,
+        ));
         let added = c.mass_matrix - e_rb;
         let with = |keep: &[(usize, usize)]| {
             let mut e = e_rb;
             for &(i, j) in keep {
                 e[(i, j)] += added[(i, j)];
             }
-            let (_, ph, sp) = longitudinal_modes(&(e.try_inverse().unwrap() * c.stiffness_matrix)).unwrap();
+            let (_, ph, sp) =
+                longitudinal_modes(&(e.try_inverse().unwrap() * c.stiffness_matrix)).unwrap();
             pair4(&ph, &sp)
         };
         println!("apparent mass alone, entry by entry:");
         row("no apparent mass", with(&[]));
-        row(&format!("heave only, -Z_wdot = {:.4} kg", added[(1, 1)]), with(&[(1, 1)]));
-        row(&format!("pitch only, -M_qdot = {:.4} kg m²", added[(2, 2)]), with(&[(2, 2)]));
-        row(&format!("coupling only, {:.4} kg m", added[(1, 2)]), with(&[(1, 2), (2, 1)]));
+        row(
+            &format!("heave only, -Z_wdot = {:.4} kg", added[(1, 1)]),
+            with(&[(1, 1)]),
+        );
+        row(
+            &format!("pitch only, -M_qdot = {:.4} kg m²", added[(2, 2)]),
+            with(&[(2, 2)]),
+        );
+        row(
+            &format!("coupling only, {:.4} kg m", added[(1, 2)]),
+            with(&[(1, 2), (2, 1)]),
+        );
         row("all", with(&[(1, 1), (2, 2), (1, 2), (2, 1)]));
         // The lift law: what of "strip -> quasi-steady" is the suction (re-trimmed).
         let mut no_suction = model.clone();
@@ -2927,29 +2995,57 @@ mod tests {
             tn.elevator.to_degrees(),
             tn.thrust
         );
-        row("quasi-steady, no suction, no rates, distributed", cons(&no_suction, &tn, false, false, false));
-        row("quasi-steady, no suction, everything else", cons(&no_suction, &tn, true, true, true));
-    }
-
-    #[test]
-    #[ignore]
-    fn zz_temporary_full_solver() {
-        use crate::flight::{first_of, FlightModeKind, FreeFlight};
-        for sf in ["1e4", "1e5", "1e3"] {
-            let mut ov: Vec<&str> = RIGID_QUASI_STEADY[1..].to_vec();
-            let f = format!("structure.stiffness_factor={sf}");
-            ov.push(&f);
-            let model = patil(&ov);
-            let ff = FreeFlight::new(&model, &crate::system::SystemOptions::default()).unwrap();
-            let inputs = ff.trim_system.operating_point().clone();
-            let t = ff.trim(&inputs, &crate::static_solve::SteadyParams::default(), None).unwrap();
-            let modes = ff.flight_modes(&t, 40).unwrap();
-            let ph = first_of(&modes, FlightModeKind::Phugoid).unwrap().eigenvalue;
-            let sp = first_of(&modes, FlightModeKind::ShortPeriod).unwrap().eigenvalue;
-            println!(
-                "sf {sf}: pitch {:.5}° controls {:?}; phugoid {ph:.6} |s| {:.5} z {:.5}; short {sp:.6} |s| {:.5} z {:.5}",
-                t.pitch.to_degrees(), t.controls, ph.norm(), -ph.re / ph.norm(), sp.norm(), -sp.re / sp.norm()
-            );
+        row(
+            "quasi-steady, no suction, no rates, distributed",
+            cons(&no_suction, &tn, false, false, false),
+        );
+        row(
+            "quasi-steady, no suction, everything else",
+            cons(&no_suction, &tn, true, true, true),
+        );
+        let mut quarter = model.clone();
+        for el in &mut quarter.elements {
+            if let Some(a) = el.aero.as_mut() {
+                a.suction_upwash = SuctionUpwash::ThreeQuarterChord;
+            }
         }
+        let t34 = trim_of(&quarter, Airloads::QuasiSteady);
+        row(
+            "quasi-steady, suction at 3/4 chord, no rates, distributed",
+            cons(&quarter, &t34, false, false, false),
+        );
+        row(
+            "quasi-steady, suction at 3/4 chord, everything else",
+            cons(&quarter, &t34, true, true, true),
+        );
+        println!(
+            "consistent, more digits: {got:.6?}; quasi-steady trim {:.5}° {:.5}° {:.5} N",
+            tq.alpha.to_degrees(),
+            tq.elevator.to_degrees(),
+            tq.thrust
+        );
+
+        // The trim of the full solver's loads is the full solver's trim of the nearly rigid
+        // aircraft to 3e-5 (its remaining flexibility); the strip law's is 0.4 % off in α and
+        // 2.5 % in thrust (lift a0 α normal to the air, drag along it).
+        for (x, y) in [
+            (tq.alpha.to_degrees(), 7.2690),
+            (tq.elevator.to_degrees(), -9.0437),
+            (tq.thrust, 11.3806),
+        ] {
+            assert!((x / y - 1.0).abs() < 1e-4, "{x} vs {y}");
+        }
+        assert!((ts.alpha.to_degrees() / 7.2690 - 1.0).abs() > 3e-3);
+        // The issue: the full analysis and the linear model of the same trimmed state agree
+        // within 2 % on each number. They agree within 0.1 %, so within 2 % (the numbers are
+        // given to four digits; its ζ_ph 0.0857 is 0.08574).
+        for k in 0..4 {
+            let e = (got[k] / full[k] - 1.0).abs();
+            assert!(e < 1e-3, "{got:?} vs {full:?}");
+        }
+        // What closes the 3 % gap of the exact strip derivatives on ω_sp is the apparent mass:
+        // without it the full solver's loads still give 5.00 rad/s.
+        let no_am = cons(&model, &tq, false, true, true);
+        assert!(no_am[2] / full[2] - 1.0 > 0.025, "{no_am:?}");
     }
 }

@@ -249,7 +249,7 @@ pub fn flight_modes(
                 FlightModeKind::Neutral,
                 "neutral: rigid translation or heading".to_string(),
             )
-        } else if !moves_the_air_less_than_the_structure(system, &p.vector) {
+        } else if s.re <= 0.0 && !moves_the_air_less_than_the_structure(system, &p.vector) {
             (
                 FlightModeKind::Aero,
                 "aerodynamic lag (inflow states)".to_string(),
@@ -275,11 +275,14 @@ pub fn flight_modes(
             )
         } else if longitudinal_fraction >= 0.5 {
             let oscillatory = oscillatory(s);
-            let kind = match (oscillatory, speed_change > aoa_change) {
+            let unstable = s.re > 0.0;
+            let kind = match (oscillatory || unstable, speed_change > aoa_change) {
                 (true, true) => FlightModeKind::Phugoid,
                 (true, false) => FlightModeKind::ShortPeriod,
-                // A real longitudinal root beside the short period: an inflow lag that carries
-                // the pitch and heave of the aircraft with it (unsteady aerodynamics).
+                // A stable real longitudinal root beside the short period: an inflow lag that
+                // carries the pitch and heave of the aircraft with it (unsteady aerodynamics).
+                // An unstable one is never put aside as a lag: it is a real (divergent)
+                // phugoid or short period and is named so above.
                 (false, _) => FlightModeKind::Aero,
             };
             let pitch = phi[0].norm();
@@ -294,7 +297,11 @@ pub fn flight_modes(
                     speed_change / norm,
                     aoa_change / norm,
                     pitch / norm,
-                    if oscillatory { "" } else { " (inflow lag with pitch and heave)" }
+                    match (oscillatory, unstable) {
+                        (true, _) => "",
+                        (false, true) => " (a real root: divergent motion)",
+                        (false, false) => " (inflow lag with pitch and heave)",
+                    }
                 ),
             )
         } else {
@@ -391,7 +398,7 @@ pub fn flight_modes(
     by_frequency.sort_by(|&a, &b| out[a].frequency_rad_s.total_cmp(&out[b].frequency_rad_s));
     for i in by_frequency {
         if out[i].name == FlightModeKind::DutchRoll {
-            if dutch_roll_seen {
+            if dutch_roll_seen && out[i].eigenvalue.re <= 0.0 {
                 out[i].name = FlightModeKind::Aero;
                 out[i].description.push_str(" (inflow lag oscillating with roll)");
             }
@@ -413,7 +420,8 @@ pub fn flight_modes(
         .filter(|&i| Some(i) != spiral && out[i].bank_dominant)
         .max_by(|&a, &b| out[a].frequency_rad_s.total_cmp(&out[b].frequency_rad_s));
     for i in real_lateral {
-        out[i].name = if Some(i) == spiral {
+        out[i].name = if Some(i) == spiral || out[i].eigenvalue.re > 0.0 {
+            // Every unstable real lateral root is a spiral divergence, never a lag.
             FlightModeKind::Spiral
         } else if Some(i) == roll {
             FlightModeKind::Roll
@@ -423,6 +431,11 @@ pub fn flight_modes(
                 .push_str(" (inflow lag with lateral motion)");
             FlightModeKind::Aero
         };
+    }
+    for m in &mut out {
+        if m.name != FlightModeKind::Neutral && m.eigenvalue.re > 0.0 {
+            m.description = format!("UNSTABLE: {}", m.description);
+        }
     }
     out.sort_by(|a, b| a.frequency_rad_s.total_cmp(&b.frequency_rad_s));
     Ok(out)
