@@ -111,7 +111,11 @@ pub fn run_trim(args: &TrimArgs) -> Result<()> {
             &rows,
         ));
         for f in &sweep.failures {
-            text.push_str(&format!("FAILED at {} m/s: {}\n", num(f.speed_m_s), f.error));
+            text.push_str(&format!(
+                "FAILED at {} m/s: {}\n",
+                num(f.speed_m_s),
+                f.error
+            ));
         }
         text.push_str(&format!("wrote {}\n", dir.display()));
         emit(&text)?;
@@ -153,16 +157,20 @@ pub fn write_trim_files(dir: &std::path::Path, sweep: &TrimSweep) -> Result<()> 
         ],
         &rows,
     )?;
-    let chart = Chart::new("trim angle of attack", "speed [m/s]", "root angle of attack [deg]")
-        .with_series(Series::new(
-            "trim",
-            sweep
-                .points
-                .iter()
-                .map(|p| (p.speed_m_s, p.root_aoa_deg))
-                .collect(),
-            Style::LinePoints,
-        ));
+    let chart = Chart::new(
+        "trim angle of attack",
+        "speed [m/s]",
+        "root angle of attack [deg]",
+    )
+    .with_series(Series::new(
+        "trim",
+        sweep
+            .points
+            .iter()
+            .map(|p| (p.speed_m_s, p.root_aoa_deg))
+            .collect(),
+        Style::LinePoints,
+    ));
     plot::draw_png_svg(dir, "trim", &chart)
 }
 
@@ -190,8 +198,7 @@ pub fn run_flight_modes(args: &FlightModesArgs) -> Result<()> {
         .sweep(&l.model, &base, &speeds, &l.deck.steady_params());
     let dir = out_dir(&args.deck.out, "flight-modes")?;
     let mut all = Vec::new();
-    let mut failures: Vec<serde_json::Value> =
-        sweep.failures.iter().map(|f| json!(f)).collect();
+    let mut failures: Vec<serde_json::Value> = sweep.failures.iter().map(|f| json!(f)).collect();
     for (p, t) in sweep.points.iter().zip(&sweep.states) {
         match l.flight.flight_modes(t, args.count) {
             Ok(ms) => all.push((p.clone(), ms)),
@@ -213,11 +220,25 @@ pub fn run_flight_modes(args: &FlightModesArgs) -> Result<()> {
     }
     table::write_csv_strings(
         &dir.join("flight_modes.csv"),
-        &["speed_m_s", "name", "re", "im", "frequency_rad_s", "damping_ratio"],
+        &[
+            "speed_m_s",
+            "name",
+            "re",
+            "im",
+            "frequency_rad_s",
+            "damping_ratio",
+        ],
         &rows,
     )?;
     let mut chart = Chart::new("flight-dynamics roots", "Re s [1/s]", "Im s [rad/s]");
-    for kind in ["phugoid", "short_period", "dutch_roll", "roll", "spiral", "elastic"] {
+    for kind in [
+        "phugoid",
+        "short_period",
+        "dutch_roll",
+        "roll",
+        "spiral",
+        "elastic",
+    ] {
         let pts: Vec<(f64, f64)> = all
             .iter()
             .flat_map(|(_, ms)| ms.iter())

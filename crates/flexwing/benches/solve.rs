@@ -157,7 +157,13 @@ fn bench_aircraft(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench_stability, bench_time_step, bench_aircraft);
+criterion_group!(
+    benches,
+    bench,
+    bench_stability,
+    bench_time_step,
+    bench_aircraft
+);
 criterion_main!(benches);
 
 /// One implicit-midpoint time step of the wing with airloads at 25 m/s (6 inflow states per

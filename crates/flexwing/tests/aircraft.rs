@@ -31,35 +31,65 @@ const QUASI_STEADY: [&str; 4] = [
     "members.vtail.aero.inflow_states=0",
 ];
 
-#[test]
-fn the_rigid_trim_matches_the_strip_theory_trim() {
-    // The nearly rigid aircraft (stiffness x1e4) trimmed by the full solver against the
-    // independent strip-theory trim of flexwing::aircraft::rigid (its own lift law, no beam):
-    // theory.md §10.2 quotes alpha_w ≈ 7.3 deg, C_L,w = 0.795, tail lift 27.8 N for these data.
-    let model = aircraft(&["structure.stiffness_factor=1e4"]);
-    let (ff, t) = trimmed(&model);
-    let setup = flexwing::aircraft::rigid::TrimSetup::by_name(&model, "elevator", "thrust").unwrap();
-    let flight = flexwing::aircraft::rigid::SteadyFlight {
-        speed: 25.0,
-        density: 0.0889,
-        gravity: 9.7454,
-        flight_path: 0.0,
+/// Phugoid and short period (ω_n, ζ) of the trimmed free aircraft.
+fn flight_pairs(ff: &FreeFlight, t: &TrimSolution) -> [f64; 4] {
+    let modes = ff.flight_modes(t, 40).unwrap();
+    let get = |k| {
+        let m = flexwing::flight::first_of(&modes, k).unwrap();
+        [m.frequency_rad_s, m.damping_ratio]
     };
-    let rigid = flexwing::aircraft::rigid::rigid_trim(&model, &flight, &setup).unwrap();
-    let elevator = model.control_by_name("elevator").unwrap();
-    let thrust = model.control_by_name("thrust").unwrap();
-    // a0 sin(alpha) (full) against a0 alpha (strip reference): 0.27 % of the angle at 7.25 deg.
-    assert!(
-        (t.pitch - rigid.alpha).abs() < 0.004 * rigid.alpha,
-        "{} vs {}",
-        t.pitch.to_degrees(),
-        rigid.alpha.to_degrees()
+    let (ph, sp) = (
+        get(FlightModeKind::Phugoid),
+        get(FlightModeKind::ShortPeriod),
     );
-    assert!((t.controls[elevator] - rigid.elevator).abs() < 0.01 * rigid.elevator.abs());
-    // Thrust = drag; the two models' drags differ in the lift tilt (leading-edge suction of the
-    // full airloads) at the 3 % level.
-    assert!((t.controls[thrust] - rigid.thrust).abs() < 0.04 * rigid.thrust);
-    assert!(ff.trim_system.is_trim());
+    [ph[0], ph[1], sp[0], sp[1]]
+}
+
+#[test]
+fn free_flight_of_the_stiff_aircraft_is_the_rigid_aircraft() {
+    // The proof of the free-flight formulation (issue 9, Table 4): the nearly rigid aircraft
+    // (x1e4), quasi-steady airloads, trimmed and linearised as a free beam assembly, against the
+    // independent rigid-body model of flexwing::aircraft::rigid (body-axis equations about the
+    // c.g., the same section loads, apparent mass as a mass matrix; no beam, no state layout).
+    use flexwing::aircraft::rigid::{self, Airloads, ConsistentOptions, SteadyFlight, TrimSetup};
+    let mut gaps = Vec::new();
+    for sf in ["1e4", "1e5"] {
+        let mut sets = vec![format!("structure.stiffness_factor={sf}")];
+        sets.extend(QUASI_STEADY.iter().map(|s| s.to_string()));
+        let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
+        let model = aircraft(&refs);
+        let (ff, t) = trimmed(&model);
+        let setup = TrimSetup::by_name(&model, "elevator", "thrust").unwrap();
+        let flight = SteadyFlight::from_model(&model);
+        let rt = rigid::rigid_trim_with(&model, &flight, &setup, Airloads::QuasiSteady).unwrap();
+        // The same trim: attitude, elevator and thrust to 1e-4 (the residual flexibility).
+        let elevator = model.control_by_name("elevator").unwrap();
+        let thrust = model.control_by_name("thrust").unwrap();
+        assert!(
+            (t.pitch - rt.alpha).abs() < 1e-4 * rt.alpha,
+            "{} {}",
+            t.pitch,
+            rt.alpha
+        );
+        assert!((t.controls[elevator] - rt.elevator).abs() < 1e-4 * rt.elevator.abs());
+        assert!((t.controls[thrust] - rt.thrust).abs() < 1e-4 * rt.thrust);
+        let c = rigid::consistent_longitudinal(&model, &rt, &ConsistentOptions::default()).unwrap();
+        let reference = [
+            c.phugoid.omega_n,
+            c.phugoid.zeta,
+            c.short_period.omega_n,
+            c.short_period.zeta,
+        ];
+        let full = flight_pairs(&ff, &t);
+        let gap = (0..4)
+            .map(|k| ((full[k] - reference[k]) / reference[k]).abs())
+            .fold(0.0f64, f64::max);
+        // The issue asks for 2 %; the two agree to 0.1 %.
+        assert!(gap < 1e-3, "x{sf}: full {full:?} vs rigid {reference:?}");
+        gaps.push(gap);
+    }
+    // What is left is the residual flexibility: ten times stiffer, several times closer.
+    assert!(gaps[1] < 0.3 * gaps[0], "{gaps:?}");
 }
 
 #[test]
@@ -69,13 +99,27 @@ fn the_symmetric_trim_has_no_side_force_roll_or_yaw() {
         let (ff, t) = trimmed(&model);
         let side = model.control_by_name("side_force").unwrap();
         // Exact symmetry: the lateral trim force, the roll and the yaw vanish to round-off.
-        assert!(t.controls[side].abs() < 1e-9, "side force {}", t.controls[side]);
-        assert!(t.attitude[1].abs() < 1e-12 && t.attitude[2].abs() < 1e-12, "{:?}", t.attitude);
+        assert!(
+            t.controls[side].abs() < 1e-9,
+            "side force {}",
+            t.controls[side]
+        );
+        assert!(
+            t.attitude[1].abs() < 1e-12 && t.attitude[2].abs() < 1e-12,
+            "{:?}",
+            t.attitude
+        );
         // The two wing tips mirror each other.
         let s = &ff.trim_system;
-        let l = s.node_state(&t.steady.x, model.node_by_name("left_tip").unwrap()).u;
-        let r = s.node_state(&t.steady.x, model.node_by_name("right_tip").unwrap()).u;
-        assert!((l[0] + r[0]).abs() < 1e-9 && (l[1] - r[1]).abs() < 1e-9 && (l[2] - r[2]).abs() < 1e-9);
+        let l = s
+            .node_state(&t.steady.x, model.node_by_name("left_tip").unwrap())
+            .u;
+        let r = s
+            .node_state(&t.steady.x, model.node_by_name("right_tip").unwrap())
+            .u;
+        assert!(
+            (l[0] + r[0]).abs() < 1e-9 && (l[1] - r[1]).abs() < 1e-9 && (l[2] - r[2]).abs() < 1e-9
+        );
         // The trim converged to the Newton tolerance at full load.
         assert!(t.steady.residual_norm < 1e-9);
     }
@@ -130,15 +174,29 @@ fn moving_or_yawing_the_whole_aircraft_changes_no_result() {
         let m = moved(&model, &r, shift);
         let (ff, t) = trimmed(&m);
         for (a, b) in t.controls.iter().zip(&t0.controls) {
-            assert!((a - b).abs() < 1e-8 * (1.0 + b.abs()), "controls {:?} vs {:?}", t.controls, t0.controls);
+            assert!(
+                (a - b).abs() < 1e-8 * (1.0 + b.abs()),
+                "controls {:?} vs {:?}",
+                t.controls,
+                t0.controls
+            );
         }
         // The attitude turns with the aircraft: same rotation angle.
         assert!((t.attitude.norm() - t0.attitude.norm()).abs() < 1e-10);
         let modes = ff.flight_modes(&t, 40).unwrap();
-        for kind in [FlightModeKind::Phugoid, FlightModeKind::DutchRoll, FlightModeKind::Spiral] {
+        for kind in [
+            FlightModeKind::Phugoid,
+            FlightModeKind::DutchRoll,
+            FlightModeKind::Spiral,
+        ] {
             let a = flexwing::flight::first_of(&modes, kind).unwrap().eigenvalue;
-            let b = flexwing::flight::first_of(&modes0, kind).unwrap().eigenvalue;
-            assert!((a - b).norm() < 1e-7 * (1.0 + b.norm()), "{kind:?}: {a} vs {b}");
+            let b = flexwing::flight::first_of(&modes0, kind)
+                .unwrap()
+                .eigenvalue;
+            assert!(
+                (a - b).norm() < 1e-7 * (1.0 + b.norm()),
+                "{kind:?}: {a} vs {b}"
+            );
         }
     }
 }
@@ -152,15 +210,28 @@ fn the_free_spectrum_has_three_neutral_motions_and_no_false_instability() {
         let model = aircraft(&[&format!("structure.stiffness_factor={sf}")]);
         let (ff, t) = trimmed(&model);
         let modes = ff.flight_modes(&t, 40).unwrap();
-        let neutral: Vec<_> = modes.iter().filter(|m| m.name == FlightModeKind::Neutral).collect();
+        let neutral: Vec<_> = modes
+            .iter()
+            .filter(|m| m.name == FlightModeKind::Neutral)
+            .collect();
         assert_eq!(neutral.len(), 3, "stiffness x{sf}: {neutral:?}");
         assert!(neutral.iter().all(|m| m.damping_ratio == 0.0));
         // The translations are exact null vectors of A (|s| ~ 1e-15 computed); the heading's
         // defective double root splits by rounding to O(sqrt(eps)) (8e-8 i seen at x1e4), still
         // far below every flight root (the spiral, the slowest, is at 1.7e-3).
-        assert!(neutral.iter().all(|m| m.frequency_rad_s < 1e-6), "{neutral:?}");
-        for kind in [FlightModeKind::Phugoid, FlightModeKind::DutchRoll, FlightModeKind::Spiral] {
-            assert!(flexwing::flight::first_of(&modes, kind).is_some(), "x{sf}: no {kind:?}");
+        assert!(
+            neutral.iter().all(|m| m.frequency_rad_s < 1e-6),
+            "{neutral:?}"
+        );
+        for kind in [
+            FlightModeKind::Phugoid,
+            FlightModeKind::DutchRoll,
+            FlightModeKind::Spiral,
+        ] {
+            assert!(
+                flexwing::flight::first_of(&modes, kind).is_some(),
+                "x{sf}: no {kind:?}"
+            );
         }
     }
 }
@@ -183,7 +254,11 @@ fn trim_and_dynamics_jacobians_match_complex_step() {
         let x: Vec<f64> = t.steady.x.iter().map(|v| v + 0.05 * uniform()).collect();
         let xd: Vec<f64> = (0..n).map(|_| 0.1 * uniform()).collect();
         let mut inputs = t.inputs.at_load(0.8);
-        inputs.controls = inputs.controls.iter().map(|c| c + 0.3 * uniform()).collect();
+        inputs.controls = inputs
+            .controls
+            .iter()
+            .map(|c| c + 0.3 * uniform())
+            .collect();
         let (rel_a, rel_b) = common::jacobian_errors(system, &inputs, &x, &xd);
         assert!(rel_a < 1e-12 && rel_b < 1e-12, "{rel_a:e} {rel_b:e}");
     }
@@ -206,4 +281,3 @@ fn a_trim_that_cannot_converge_says_so() {
     assert!(matches!(err, SolveError::TrimFailed { .. }), "{err}");
     assert!(err.to_string().contains("angle of attack"), "{err}");
 }
-

@@ -50,7 +50,9 @@ fn fit(t: &[f64], y: &[f64]) -> (f64, f64, f64) {
             m[(i, 1)] = e * (om * tt).cos();
             m[(i, 2)] = e * (om * tt).sin();
         }
-        m.svd(true, true).solve(&DVector::from_column_slice(y), 1e-14).unwrap()
+        m.svd(true, true)
+            .solve(&DVector::from_column_slice(y), 1e-14)
+            .unwrap()
     };
     let l = lin(p[3], p[4]);
     p[0] = l[0];
@@ -87,10 +89,16 @@ fn fit(t: &[f64], y: &[f64]) -> (f64, f64, f64) {
     (p[3], p[4], rms / big)
 }
 
-
 /// Vertical (a3) airload on the nodes of member `member` [N] at state x with rates xd: the
 /// residual with the air minus the residual at zero density, node force rows, unscaled.
-fn member_vertical_airload(sys: &System, model: &Model, member: &str, x: &[f64], xd: &[f64], inputs: &Inputs) -> f64 {
+fn member_vertical_airload(
+    sys: &System,
+    model: &Model,
+    member: &str,
+    x: &[f64],
+    xd: &[f64],
+    inputs: &Inputs,
+) -> f64 {
     let n = sys.len();
     let (mut r1, mut r0) = (vec![0.0; n], vec![0.0; n]);
     sys.residual(x, xd, inputs, &mut r1);
@@ -99,10 +107,13 @@ fn member_vertical_airload(sys: &System, model: &Model, member: &str, x: &[f64],
     sys.residual(x, xd, &vac, &mut r0);
     let w = sys.layout().row_scale();
     let m = model.members.iter().find(|m| m.name == member).unwrap();
-    m.nodes.iter().map(|&j| {
-        let row = sys.layout().node(j).start() + 2;
-        -(r1[row] - r0[row]) / w[row]
-    }).sum()
+    m.nodes
+        .iter()
+        .map(|&j| {
+            let row = sys.layout().node(j).start() + 2;
+            -(r1[row] - r0[row]) / w[row]
+        })
+        .sum()
 }
 
 #[test]
@@ -115,19 +126,30 @@ fn scratch_elevator() {
     let reference = ff.reference();
     let zero = vec![0.0; sys.len()];
     for member in ["htail", "vtail", "left_wing", "right_wing"] {
-        println!("trim {member} vertical airload {:.4} N", member_vertical_airload(sys, &model, member, &trim.steady.x, &zero, &trim.inputs));
+        println!(
+            "trim {member} vertical airload {:.4} N",
+            member_vertical_airload(sys, &model, member, &trim.steady.x, &zero, &trim.inputs)
+        );
     }
-    let setup = flexwing::aircraft::rigid::TrimSetup::by_name(&model, "elevator", "thrust").unwrap();
+    let setup =
+        flexwing::aircraft::rigid::TrimSetup::by_name(&model, "elevator", "thrust").unwrap();
     let flight = flexwing::aircraft::rigid::SteadyFlight::from_model(&model);
     let rigid = flexwing::aircraft::rigid::rigid_trim(&model, &flight, &setup).unwrap();
-    println!("rigid trim tail lift {} wing lift {}", rigid.tail_lift, rigid.wing_lift);
+    println!(
+        "rigid trim tail lift {} wing lift {}",
+        rigid.tail_lift, rigid.wing_lift
+    );
     let elevator = model.control_by_name("elevator").unwrap();
     for step_deg in [-1.0f64, 1.0] {
         let mut inp = trim.inputs.clone();
         inp.controls[elevator] += step_deg.to_radians();
         let march = Transient::at(sys, &inp).unwrap();
         let dt = 0.01;
-        let params = TransientParams { dt, steps: 200, ..Default::default() };
+        let params = TransientParams {
+            dt,
+            steps: 200,
+            ..Default::default()
+        };
         let diff = march.differential().to_vec();
         let mut prev: Vec<Vec<f64>> = Vec::new();
         let rep = march.run(&trim.steady.x, &params, &mut |t, x| {
@@ -149,7 +171,6 @@ fn scratch_elevator() {
     }
 }
 
-
 /// B -> a rotation of element e at state x.
 fn element_rotation(sys: &System, x: &[f64], e: usize) -> nalgebra::Matrix3<f64> {
     flexwing::rotation::c_matrix(&sys.element_state(x, e).theta).transpose() * sys.element_frame(e)
@@ -166,8 +187,12 @@ fn element_masses(sys: &System, model: &Model) -> Vec<nalgebra::Matrix6<f64>> {
         sys.initial_state_at(&i)
     };
     let zero = nalgebra::Vector3::zeros();
-    let lin: Vec<Vec<f64>> = (0..3).map(|k| probe(nalgebra::Vector3::ith(k, 1.0), zero)).collect();
-    let ang: Vec<Vec<f64>> = (0..3).map(|k| probe(zero, nalgebra::Vector3::ith(k, 1.0))).collect();
+    let lin: Vec<Vec<f64>> = (0..3)
+        .map(|k| probe(nalgebra::Vector3::ith(k, 1.0), zero))
+        .collect();
+    let ang: Vec<Vec<f64>> = (0..3)
+        .map(|k| probe(zero, nalgebra::Vector3::ith(k, 1.0)))
+        .collect();
     (0..sys.n_elements())
         .map(|e| {
             let cba = sys.element_frame(e).transpose();
@@ -197,12 +222,29 @@ fn element_masses(sys: &System, model: &Model) -> Vec<nalgebra::Matrix6<f64>> {
 #[test]
 fn scratch_spin() {
     let model = aircraft(&["structure.stiffness_factor=1e4", "gravity.enabled=false"]);
-    let sys = System::with_options(&model, &SystemOptions { aerodynamics: false, trim: false, ..Default::default() }).unwrap();
+    let sys = System::with_options(
+        &model,
+        &SystemOptions {
+            aerodynamics: false,
+            trim: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let masses = element_masses(&sys, &model);
     let mp = flexwing::aircraft::rigid::mass_properties(&model);
     println!("mass {} cg {:?} J {}", mp.mass, mp.cg, mp.inertia_cg);
     let cg = mp.cg;
-    for (label, w) in [("pitch", nalgebra::Vector3::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0)), ("roll", nalgebra::Vector3::new(0.0, std::f64::consts::FRAC_PI_2, 0.0))] {
+    for (label, w) in [
+        (
+            "pitch",
+            nalgebra::Vector3::new(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+        ),
+        (
+            "roll",
+            nalgebra::Vector3::new(0.0, std::f64::consts::FRAC_PI_2, 0.0),
+        ),
+    ] {
         let mut init = sys.operating_point().clone();
         init.flight.velocity = -w.cross(&cg);
         init.flight.angular_velocity = w;
@@ -230,47 +272,86 @@ fn scratch_spin() {
             (l, h, ke)
         };
         let (l0, h0, k0) = invariants(&x0);
-        println!("{label}: L0 {l0:?} h0 {h0:?} (J w = {:?}) KE0 {k0}", mp.inertia_cg * w);
+        println!(
+            "{label}: L0 {l0:?} h0 {h0:?} (J w = {:?}) KE0 {k0}",
+            mp.inertia_cg * w
+        );
         for scheme in [Scheme::Bdf2, Scheme::Theta(0.5)] {
-        for dt in [0.01] {
-            let params = TransientParams { dt, steps: (5.0 / dt) as usize, scheme, ..Default::default() };
-            let mut worst = (0.0f64, 0.0f64, 0.0f64);
-            let mut turned = 0.0;
-            let mut prev_r: Option<nalgebra::Matrix3<f64>> = None;
-            let t0 = std::time::Instant::now();
-            let mut last = None;
-            let rep = march.run(&x0, &params, &mut |t, x| {
-                let (l, h, k) = invariants(x);
-                let c = sys.node_state(x, 0).theta;
-                let step = (t / dt).round() as usize;
-                if step % 50 == 1 || step < 4 { println!("      t {t:.3} dh/h {:.3e} dKE/KE {:.3e} |c| {:.3} c {:?}", (h - h0).norm() / h0.norm(), (k - k0) / k0, c.norm(), c.as_slice()); }
-                if matches!(scheme, Scheme::Theta(_)) && step == params.steps {
-                    for m in &model.members {
-                        let ke: f64 = m.elements.clone().map(|e| {
-                            let s = sys.element_state(x, e);
-                            let ph = nalgebra::Vector6::new(s.p[0], s.p[1], s.p[2], s.h[0], s.h[1], s.h[2]);
-                            let ph0 = { let s = sys.element_state(&x0, e); nalgebra::Vector6::new(s.p[0], s.p[1], s.p[2], s.h[0], s.h[1], s.h[2]) };
-                            let m = masses[e].try_inverse().unwrap();
-                            0.5 * sys.element_length(e) * ((m * ph).dot(&ph) - (m * ph0).dot(&ph0))
-                        }).sum();
-                        println!("      member {} dKE {ke:.4}", m.name);
-                    }
-                }
-                if t == 0.0 { return; }
-                worst.0 = worst.0.max((l - l0).norm() / (mp.mass * 1.0));
-                worst.1 = worst.1.max((h - h0).norm() / h0.norm());
-                worst.2 = worst.2.max((k - k0).abs() / k0);
-                let r = element_rotation(&sys, x, 0);
-                if let Some(p) = prev_r { turned += nalgebra::Rotation3::from_matrix(&(r * p.transpose())).angle(); }
-                prev_r = Some(r);
-                last = Some((t, h, k, flexwing::rotation::rotation_vector(&sys.node_state(x, 0).theta)));
-            }).unwrap();
-            println!("  {scheme:?} dt {dt}: {:?} {rep:?}\n    dL/m {:.2e} dh/h {:.2e} dKE/KE {:.2e} turned {:.4} rad (w t = {:.4}) last {:?}", t0.elapsed(), worst.0, worst.1, worst.2, turned, w.norm() * 5.0, last);
-        }
+            for dt in [0.01] {
+                let params = TransientParams {
+                    dt,
+                    steps: (5.0 / dt) as usize,
+                    scheme,
+                    ..Default::default()
+                };
+                let mut worst = (0.0f64, 0.0f64, 0.0f64);
+                let mut turned = 0.0;
+                let mut prev_r: Option<nalgebra::Matrix3<f64>> = None;
+                let t0 = std::time::Instant::now();
+                let mut last = None;
+                let rep = march
+                    .run(&x0, &params, &mut |t, x| {
+                        let (l, h, k) = invariants(x);
+                        let c = sys.node_state(x, 0).theta;
+                        let step = (t / dt).round() as usize;
+                        if step % 50 == 1 || step < 4 {
+                            println!(
+                                "      t {t:.3} dh/h {:.3e} dKE/KE {:.3e} |c| {:.3} c {:?}",
+                                (h - h0).norm() / h0.norm(),
+                                (k - k0) / k0,
+                                c.norm(),
+                                c.as_slice()
+                            );
+                        }
+                        if matches!(scheme, Scheme::Theta(_)) && step == params.steps {
+                            for m in &model.members {
+                                let ke: f64 = m
+                                    .elements
+                                    .clone()
+                                    .map(|e| {
+                                        let s = sys.element_state(x, e);
+                                        let ph = nalgebra::Vector6::new(
+                                            s.p[0], s.p[1], s.p[2], s.h[0], s.h[1], s.h[2],
+                                        );
+                                        let ph0 = {
+                                            let s = sys.element_state(&x0, e);
+                                            nalgebra::Vector6::new(
+                                                s.p[0], s.p[1], s.p[2], s.h[0], s.h[1], s.h[2],
+                                            )
+                                        };
+                                        let m = masses[e].try_inverse().unwrap();
+                                        0.5 * sys.element_length(e)
+                                            * ((m * ph).dot(&ph) - (m * ph0).dot(&ph0))
+                                    })
+                                    .sum();
+                                println!("      member {} dKE {ke:.4}", m.name);
+                            }
+                        }
+                        if t == 0.0 {
+                            return;
+                        }
+                        worst.0 = worst.0.max((l - l0).norm() / (mp.mass * 1.0));
+                        worst.1 = worst.1.max((h - h0).norm() / h0.norm());
+                        worst.2 = worst.2.max((k - k0).abs() / k0);
+                        let r = element_rotation(&sys, x, 0);
+                        if let Some(p) = prev_r {
+                            turned +=
+                                nalgebra::Rotation3::from_matrix(&(r * p.transpose())).angle();
+                        }
+                        prev_r = Some(r);
+                        last = Some((
+                            t,
+                            h,
+                            k,
+                            flexwing::rotation::rotation_vector(&sys.node_state(x, 0).theta),
+                        ));
+                    })
+                    .unwrap();
+                println!("  {scheme:?} dt {dt}: {:?} {rep:?}\n    dL/m {:.2e} dh/h {:.2e} dKE/KE {:.2e} turned {:.4} rad (w t = {:.4}) last {:?}", t0.elapsed(), worst.0, worst.1, worst.2, turned, w.norm() * 5.0, last);
+            }
         }
     }
 }
-
 
 #[test]
 fn scratch_sp() {
@@ -286,27 +367,43 @@ fn scratch_sp() {
     for amp in [0.001, 0.01, 0.05] {
         for (a, b) in [(0.1, 2.0), (0.1, 1.2), (0.3, 2.0), (0.05, 0.9)] {
             let x0 = release_along(sys, &trim.steady.x, &m.vector, amp).unwrap();
-            let params = TransientParams { dt: 0.0025, steps: 800, ..Default::default() };
+            let params = TransientParams {
+                dt: 0.0025,
+                steps: 800,
+                ..Default::default()
+            };
             let (mut ts, mut pitch) = (Vec::new(), Vec::new());
-            march.run(&x0, &params, &mut |t, x| {
-                if t >= a - 1e-9 && t <= b + 1e-9 {
-                    ts.push(t);
-                    pitch.push(rotation_vector(&sys.node_state(x, reference).theta)[0]);
-                }
-            }).unwrap();
+            march
+                .run(&x0, &params, &mut |t, x| {
+                    if t >= a - 1e-9 && t <= b + 1e-9 {
+                        ts.push(t);
+                        pitch.push(rotation_vector(&sys.node_state(x, reference).theta)[0]);
+                    }
+                })
+                .unwrap();
             let (s1, w1, r1) = fit(&ts, &pitch);
             let e = m.eigenvalue;
-            println!("amp {amp} window {a}-{b}: σ {s1:.5} ({:+.3}%) ω {w1:.5} ({:+.3}%) rms {r1:.1e}", 100.0 * (s1 / e.re - 1.0), 100.0 * (w1 / e.im - 1.0));
+            println!(
+                "amp {amp} window {a}-{b}: σ {s1:.5} ({:+.3}%) ω {w1:.5} ({:+.3}%) rms {r1:.1e}",
+                100.0 * (s1 / e.re - 1.0),
+                100.0 * (w1 / e.im - 1.0)
+            );
         }
     }
     // phugoid with rate 0 in run_checked
     let m = first_of(&modes, FlightModeKind::Phugoid).unwrap();
     let x0 = release_along(sys, &trim.steady.x, &m.vector, 0.1).unwrap();
-    let params = TransientParams { dt: 0.05, steps: 1300, ..Default::default() };
+    let params = TransientParams {
+        dt: 0.05,
+        steps: 1300,
+        ..Default::default()
+    };
     let mut maxlat: f64 = 0.0;
-    let rep = march.run_checked(&x0, &trim.steady.x, 0.0, &params, &mut |_, x| {
-        maxlat = maxlat.max(sys.node_state(x, reference).u[0].abs());
-    }).unwrap();
+    let rep = march
+        .run_checked(&x0, &trim.steady.x, 0.0, &params, &mut |_, x| {
+            maxlat = maxlat.max(sys.node_state(x, reference).u[0].abs());
+        })
+        .unwrap();
     println!("rate 0: {rep:?} max lateral {maxlat:e}");
 }
 
@@ -319,12 +416,30 @@ fn scratch() {
     let modes = ff.flight_modes(&trim, 40).unwrap();
     let sys = &ff.dynamics;
     let reference = ff.reference();
-    let rate = modes.iter().filter(|m| m.name != FlightModeKind::Neutral).map(|m| m.eigenvalue.re).fold(f64::NEG_INFINITY, f64::max);
+    let rate = modes
+        .iter()
+        .filter(|m| m.name != FlightModeKind::Neutral)
+        .map(|m| m.eigenvalue.re)
+        .fold(f64::NEG_INFINITY, f64::max);
     println!("rate {rate}");
     let march = Transient::at(sys, &trim.inputs).unwrap();
     for (kind, amp, tend, t_from, t_to, dts) in [
-        (FlightModeKind::Phugoid, 0.1, 65.0, 2.0, 65.0, vec![0.1, 0.05, 0.025]),
-        (FlightModeKind::ShortPeriod, 0.01, 2.5, 0.1, 2.0, vec![0.02, 0.01, 0.005]),
+        (
+            FlightModeKind::Phugoid,
+            0.1,
+            65.0,
+            2.0,
+            65.0,
+            vec![0.1, 0.05, 0.025],
+        ),
+        (
+            FlightModeKind::ShortPeriod,
+            0.01,
+            2.5,
+            0.1,
+            2.0,
+            vec![0.02, 0.01, 0.005],
+        ),
     ] {
         let m = first_of(&modes, kind).unwrap();
         println!("{kind:?}: s = {}", m.eigenvalue);

@@ -22,7 +22,11 @@ const LIFTING: [&str; 4] = ["left_wing", "right_wing", "htail", "vtail"];
 fn aircraft_deck(stiffness: f64, quasi_steady: bool) -> Result<deck::Deck> {
     let mut sets = vec![format!("structure.stiffness_factor={stiffness}")];
     if quasi_steady {
-        sets.extend(LIFTING.iter().map(|m| format!("members.{m}.aero.inflow_states=0")));
+        sets.extend(
+            LIFTING
+                .iter()
+                .map(|m| format!("members.{m}.aero.inflow_states=0")),
+        );
     }
     Ok(deck::read_str(
         deck::PATIL_AIRCRAFT,
@@ -92,6 +96,20 @@ pub(super) fn table4(dir: &Path, report: &mut String) -> Result<serde_json::Valu
         lon.short_period.zeta,
     ];
     cases.push(("4x4 rigid-aircraft model (theory §10.2)".into(), four));
+    // The rigid-body model with the same section loads and the apparent mass
+    // (flexwing::aircraft::rigid::consistent_longitudinal), from its own quasi-steady trim.
+    let qt = rigid::rigid_trim_with(&a.model, &flight, &setup, rigid::Airloads::QuasiSteady)?;
+    let cl = rigid::consistent_longitudinal(&a.model, &qt, &rigid::ConsistentOptions::default())?;
+    let consistent = [
+        cl.phugoid.omega_n,
+        cl.phugoid.zeta,
+        cl.short_period.omega_n,
+        cl.short_period.zeta,
+    ];
+    cases.push((
+        "rigid-body model, same quasi-steady loads and apparent mass".into(),
+        consistent,
+    ));
     cases.push(("paper, present analysis".into(), PAPER_TABLE4));
     cases.push(("paper, Roskam (Ref. 18)".into(), ROSKAM_TABLE4));
     let names = [
@@ -113,7 +131,8 @@ pub(super) fn table4(dir: &Path, report: &mut String) -> Result<serde_json::Valu
     let hdr: Vec<&str> = header.iter().map(String::as_str).collect();
     table::write_csv_strings(&dir.join("table4.csv"), &hdr, &rows)?;
     let qs = cases[1].1;
-    let diff: Vec<String> = (0..4).map(|k| pct(qs[k], four[k])).collect();
+    let diff: Vec<String> = (0..4).map(|k| pct(qs[k], consistent[k])).collect();
+    let diff4: Vec<String> = (0..4).map(|k| pct(qs[k], four[k])).collect();
     // Sensitivities of the 4x4 to the data the paper omits (theory.md §10.2).
     let with_iyy = |iyy: f64| -> Result<f64> {
         let o = LongitudinalOptions::with_pitch_inertia(&rt, iyy);
@@ -132,9 +151,15 @@ pub(super) fn table4(dir: &Path, report: &mut String) -> Result<serde_json::Valu
     report.push_str(&table::markdown_table(&hdr, &rows));
     writeln!(
         report,
-        "\nQuasi-steady free flight against the 4x4: phugoid {} % / {} %, short period {} % / {} % \
-         (frequency / damping). The 4x4 of theory §10.2 leaves out the apparent mass and the \
-         pitch-rate terms X_q, Z_q that the full airloads contain.\n\n\
+        "\nThe proof of the free-flight formulation: the free beam assembly with quasi-steady \
+         airloads against the rigid-body model with the same section loads and apparent mass \
+         (body axes about the c.g., no beam): phugoid {} % / {} %, short period {} % / {} % \
+         (frequency / damping; the rest is the residual flexibility and shrinks with the \
+         stiffness, test `free_flight_of_the_stiff_aircraft_is_the_rigid_aircraft`). Against the \
+         classical 4x4 of theory §10.2 the differences are {} % / {} %, {} % / {} %: it leaves out \
+         the apparent mass (2.3 kg in heave, 8.6 kg m^2 in pitch, mostly the tail's) and the \
+         pitch-rate terms of the loads. With the Peters inflow (the paper's method) the lift \
+         lags and the short period is {:.3} rad/s, ζ {:.3}.\n\n\
          The paper's numbers need aircraft data it does not give (theory §10.2): the pitch inertia \
          I_yy = {iyy:.1} kg m^2 here (payload 200 plus boom and tail); dω_sp/dI_yy = {dw_diyy:.5} \
          rad/s per kg m^2, so the paper's 5.47 rad/s needs I_yy ≈ {:.0} kg m^2; the phugoid is set \
@@ -143,6 +168,12 @@ pub(super) fn table4(dir: &Path, report: &mut String) -> Result<serde_json::Valu
         diff[1],
         diff[2],
         diff[3],
+        diff4[0],
+        diff4[1],
+        diff4[2],
+        diff4[3],
+        cases[0].1[2],
+        cases[0].1[3],
         iyy + (PAPER_TABLE4[2] - four[2]) / dw_diyy,
     )?;
     for (l, v) in &cases {
@@ -161,7 +192,10 @@ pub(super) fn fig10_fig11(dir: &Path, report: &mut String) -> Result<serde_json:
     let r = rigid_ac.sweep(&speeds);
     let mut rows = Vec::new();
     for p in &f.points {
-        let rr = r.points.iter().find(|q| (q.speed_m_s - p.speed_m_s).abs() < 1e-9);
+        let rr = r
+            .points
+            .iter()
+            .find(|q| (q.speed_m_s - p.speed_m_s).abs() < 1e-9);
         rows.push(vec![
             p.speed_m_s,
             p.root_aoa_deg,
@@ -185,42 +219,70 @@ pub(super) fn fig10_fig11(dir: &Path, report: &mut String) -> Result<serde_json:
         ],
         &rows,
     )?;
-    let curve = |s: &TrimSweep| s.points.iter().map(|p| (p.speed_m_s, p.root_aoa_deg)).collect();
+    let curve = |s: &TrimSweep| {
+        s.points
+            .iter()
+            .map(|p| (p.speed_m_s, p.root_aoa_deg))
+            .collect()
+    };
     let chart = Chart::new(
         "Fig. 10: trim angle of attack against speed",
         "speed [m/s]",
         "root angle of attack [deg]",
     )
     .with_series(Series::new("flexible", curve(&f), Style::LinePoints))
-    .with_series(Series::new(format!("rigid (stiffness x{RIGID:e})"), curve(&r), Style::LinePoints));
+    .with_series(Series::new(
+        format!("rigid (stiffness x{RIGID:e})"),
+        curve(&r),
+        Style::LinePoints,
+    ));
     plot::draw_png_svg(dir, "fig10_trim_aoa", &chart)?;
     // Fig. 11: front view of the deformed wing, to scale.
     let t = flexible.trim_at(25.0)?;
     let sys = &flexible.flight.trim_system;
     let def = sys.deformed_nodes(&t.steady.x);
     let und = sys.node_positions();
-    let mut front = Chart::new("Fig. 11: wing at the 25 m/s trim (front view, to scale)", "x1 [m]", "x3 [m]");
+    let mut front = Chart::new(
+        "Fig. 11: wing at the 25 m/s trim (front view, to scale)",
+        "x1 [m]",
+        "x3 [m]",
+    );
     front.equal_aspect = true;
     let mut fig11_rows = Vec::new();
     for name in ["left_wing", "right_wing"] {
         let mem = flexible.model.member_by_name(name).context("wing member")?;
-        front.series.push(Series::new(
-            format!("{name} undeformed"),
-            mem.nodes.iter().map(|&j| (und[j][0], und[j][2])).collect(),
-            Style::Dashed,
-        ).colored(1));
-        front.series.push(Series::new(
-            format!("{name} at trim"),
-            mem.nodes.iter().map(|&j| (def[j][0], def[j][2])).collect(),
-            Style::LinePoints,
-        ).colored(0));
+        front.series.push(
+            Series::new(
+                format!("{name} undeformed"),
+                mem.nodes.iter().map(|&j| (und[j][0], und[j][2])).collect(),
+                Style::Dashed,
+            )
+            .colored(1),
+        );
+        front.series.push(
+            Series::new(
+                format!("{name} at trim"),
+                mem.nodes.iter().map(|&j| (def[j][0], def[j][2])).collect(),
+                Style::LinePoints,
+            )
+            .colored(0),
+        );
         for &j in &mem.nodes {
             fig11_rows.push(vec![und[j][0], def[j][0], def[j][1], def[j][2]]);
         }
     }
-    table::write_csv(&dir.join("fig11_wing.csv"), &["x1_undeformed", "x1", "x2", "x3"], &fig11_rows)?;
+    table::write_csv(
+        &dir.join("fig11_wing.csv"),
+        &["x1_undeformed", "x1", "x2", "x3"],
+        &fig11_rows,
+    )?;
     plot::draw_png_svg(dir, "fig11_wing_25", &front)?;
-    let at = |s: &TrimSweep, u: f64| s.points.iter().find(|p| (p.speed_m_s - u).abs() < 1e-9).map(|p| p.root_aoa_deg);
+    let at = |s: &TrimSweep, u: f64| {
+        s.points
+            .iter()
+            .find(|p| (p.speed_m_s - u).abs() < 1e-9)
+            .map(|p| p.root_aoa_deg)
+    };
     let mut text_rows = Vec::new();
     for u in [20.0, 25.0, 30.0, 35.0] {
         text_rows.push(vec![
@@ -231,7 +293,10 @@ pub(super) fn fig10_fig11(dir: &Path, report: &mut String) -> Result<serde_json:
     }
     let p25 = flexible.flight.point(&flexible.model, &t);
     let tip = p25.tip_displacement.unwrap_or([f64::NAN; 3]);
-    let right_tip = flexible.model.node_by_name("right_tip").context("right_tip")?;
+    let right_tip = flexible
+        .model
+        .node_by_name("right_tip")
+        .context("right_tip")?;
     let inboard = und[right_tip][0] - def[right_tip][0];
     writeln!(
         report,
@@ -254,7 +319,9 @@ pub(super) fn fig10_fig11(dir: &Path, report: &mut String) -> Result<serde_json:
         f.failures.len(),
         r.failures.len()
     )?;
-    Ok(json!({"flexible": f.points, "rigid": r.points, "failures_flexible": f.failures, "failures_rigid": r.failures}))
+    Ok(
+        json!({"flexible": f.points, "rigid": r.points, "failures_flexible": f.failures, "failures_rigid": r.failures}),
+    )
 }
 
 /// Fig. 13: flight-dynamics roots of the rigid, stiffened (x5) and flexible aircraft over speed.
@@ -267,15 +334,23 @@ pub(super) fn fig13(dir: &Path, report: &mut String) -> Result<serde_json::Value
         FlightModeKind::Roll,
         FlightModeKind::Spiral,
     ];
-    let mut chart = Chart::new("Fig. 13: flight-dynamics roots, 20-35 m/s", "Re s [1/s]", "Im s [rad/s]");
+    let mut chart = Chart::new(
+        "Fig. 13: flight-dynamics roots, 20-35 m/s",
+        "Re s [1/s]",
+        "Im s [rad/s]",
+    );
     let mut zoom = Chart::new("near the origin", "Re s [1/s]", "Im s [rad/s]");
     zoom.x_range = Some((-0.3, 0.15));
     zoom.y_range = Some((-0.05, 1.5));
     let mut rows = Vec::new();
     let mut table_rows = Vec::new();
-    for (slot, (label, factor)) in [("rigid", RIGID), ("stiffened x5", STIFFENED), ("flexible", 1.0)]
-        .into_iter()
-        .enumerate()
+    for (slot, (label, factor)) in [
+        ("rigid", RIGID),
+        ("stiffened x5", STIFFENED),
+        ("flexible", 1.0),
+    ]
+    .into_iter()
+    .enumerate()
     {
         let a = aircraft(factor, false)?;
         let sweep = a.sweep(&speeds);
@@ -304,15 +379,29 @@ pub(super) fn fig13(dir: &Path, report: &mut String) -> Result<serde_json::Value
                 }
             }
         }
-        chart.series.push(Series::new(label, pts.clone(), Style::Points).colored(slot));
-        zoom.series.push(Series::new(label, pts, Style::Points).colored(slot));
+        chart
+            .series
+            .push(Series::new(label, pts.clone(), Style::Points).colored(slot));
+        zoom.series
+            .push(Series::new(label, pts, Style::Points).colored(slot));
     }
     table::write_csv(
         &dir.join("fig13_roots.csv"),
-        &["stiffness_factor", "speed_m_s", "root (0 phugoid, 1 short period, 2 Dutch roll, 3 roll, 4 spiral)", "re", "im"],
+        &[
+            "stiffness_factor",
+            "speed_m_s",
+            "root (0 phugoid, 1 short period, 2 Dutch roll, 3 roll, 4 spiral)",
+            "re",
+            "im",
+        ],
         &rows,
     )?;
-    plot::draw_stacked_png_svg(dir, "fig13_flight_roots", "Fig. 13: flight-dynamics roots", &[chart, zoom])?;
+    plot::draw_stacked_png_svg(
+        dir,
+        "fig13_flight_roots",
+        "Fig. 13: flight-dynamics roots",
+        &[chart, zoom],
+    )?;
     writeln!(
         report,
         "## Fig. 13: flight-dynamics roots of the rigid, stiffened and flexible aircraft\n\n\
@@ -327,4 +416,240 @@ pub(super) fn fig13(dir: &Path, report: &mut String) -> Result<serde_json::Value
     ));
     report.push('\n');
     Ok(json!({"rows": rows.len()}))
+}
+
+/// Fig. 12: total vertical lift over rigid lift against speed, the wing at a root angle of 5°
+/// (with gravity), nonlinear and linear structure.
+pub(super) fn fig12(dir: &Path, report: &mut String) -> Result<serde_json::Value> {
+    let alpha = 5.0;
+    let wing_at = |stiffness: f64| -> Result<(Model, flexwing::system::System, SteadyParams)> {
+        let mut d = deck::read_str(
+            deck::PATIL_WING,
+            deck::PATIL_WING_NAME,
+            &[format!("structure.stiffness_factor={stiffness}")],
+        )?;
+        d.set_root_aoa_deg(alpha);
+        d.set_gravity(true);
+        let m = d.to_model()?;
+        let s = flexwing::system::System::with_options(&m, &d.system_options(true))?;
+        let mut p = d.steady_params();
+        p.load_steps = p.load_steps.max(10);
+        p.check_stability = false;
+        Ok((m, s, p))
+    };
+    let (model, flexible, params) = wing_at(1.0)?;
+    let (_, rigid_wing, _) = wing_at(RIGID)?;
+    let root = model.node_by_name("root").context("root")?;
+    // Vertical airload = −(vertical root reaction) − (vertical weight): the wing's equilibrium.
+    let weight3 = flexible.total_mass() * model.gravity[2];
+    let airload = |s: &flexwing::system::System, x: &[f64]| {
+        -s.node_state(x, root).reaction_force[2] - weight3
+    };
+    let mut rows = Vec::new();
+    let mut previous: Option<Vec<f64>> = None;
+    for u in speeds(10.0, 35.0, 1.0) {
+        let inputs = flexible.operating_point().at_speed(u);
+        let nl = match flexwing::static_solve::solve_at(
+            &flexible,
+            &inputs,
+            &params,
+            previous.as_deref(),
+        ) {
+            Ok(s) => s.x,
+            Err(_) => continue,
+        };
+        previous = Some(nl.clone());
+        let lin = flexwing::static_solve::linear_solve(&flexible, &inputs)?;
+        let rig = flexwing::static_solve::solve_at(&rigid_wing, &inputs, &params, None)?.x;
+        let l_rigid = airload(&rigid_wing, &rig);
+        rows.push(vec![
+            u,
+            airload(&flexible, &nl) / l_rigid,
+            airload(&flexible, &lin) / l_rigid,
+            l_rigid,
+        ]);
+    }
+    table::write_csv(
+        &dir.join("fig12_lift_ratio.csv"),
+        &[
+            "speed_m_s",
+            "nonlinear_ratio",
+            "linear_ratio",
+            "rigid_lift_n",
+        ],
+        &rows,
+    )?;
+    let chart = Chart::new(
+        format!("Fig. 12: total lift / rigid lift, root angle {alpha} deg"),
+        "speed [m/s]",
+        "vertical lift / rigid lift",
+    )
+    .with_series(Series::new(
+        "nonlinear",
+        rows.iter().map(|r| (r[0], r[1])).collect(),
+        Style::LinePoints,
+    ))
+    .with_series(Series::new(
+        "linear",
+        rows.iter().map(|r| (r[0], r[2])).collect(),
+        Style::Dashed,
+    ));
+    plot::draw_png_svg(dir, "fig12_lift_ratio", &chart)?;
+    let pick: Vec<Vec<String>> = rows
+        .iter()
+        .filter(|r| (r[0] % 5.0).abs() < 1e-9)
+        .map(|r| vec![num(r[0]), format!("{:.4}", r[1]), format!("{:.4}", r[2])])
+        .collect();
+    writeln!(
+        report,
+        "## Fig. 12: total lift over rigid lift, wing at a root angle of {alpha} deg\n\n\
+         The cantilever wing (`models/patil-wing.toml`, gravity on) at a root angle of attack of \
+         {alpha} deg: the vertical airload (vertical root reaction minus weight) of the nonlinear \
+         steady state and of the linear solution about the undeformed wing \
+         (`static_solve::linear_solve`), over that of the rigid wing (stiffness x{RIGID:e}). The \
+         linear analysis keeps the lift vertical and gains lift from the wash-in; the nonlinear \
+         one loses it as the bent wing tilts its lift inward.\n"
+    )?;
+    report.push_str(&table::markdown_table(
+        &["speed [m/s]", "nonlinear", "linear"],
+        &pick,
+    ));
+    report.push('\n');
+    Ok(json!({"rows": rows}))
+}
+
+/// Fig. 14: the complete aircraft's aeroelastic roots against the cantilever wing's, linear
+/// (about the undeformed wing) and nonlinear (about the steady state at the aircraft's trim
+/// angle), over speed; the complete aircraft's first oscillatory instability.
+pub(super) fn fig14(dir: &Path, report: &mut String) -> Result<serde_json::Value> {
+    let speeds = speeds(20.0, 45.0, 1.0);
+    let a = aircraft(1.0, false)?;
+    let sweep = a.sweep(&speeds);
+    let mut full_pts = Vec::new();
+    let mut lin_pts = Vec::new();
+    let mut nl_pts = Vec::new();
+    let mut rows = Vec::new();
+    // Least-damped oscillatory non-neutral root of the aircraft at each speed.
+    let mut least: Vec<(f64, f64, f64)> = Vec::new();
+    for (p, t) in sweep.points.iter().zip(&sweep.states) {
+        let modes = a.flight.flight_modes(t, 60)?;
+        let osc: Vec<&FlightMode> = modes
+            .iter()
+            .filter(|m| {
+                m.eigenvalue.im > 1e-6
+                    && m.eigenvalue.im < 45.0
+                    && !matches!(m.name, FlightModeKind::Neutral | FlightModeKind::Aero)
+                    && m.name != FlightModeKind::Phugoid
+            })
+            .collect();
+        for m in &osc {
+            full_pts.push((m.eigenvalue.re, m.eigenvalue.im));
+            rows.push(vec![0.0, p.speed_m_s, m.eigenvalue.re, m.eigenvalue.im]);
+        }
+        if let Some(m) = osc
+            .iter()
+            .filter(|m| m.name == FlightModeKind::Elastic)
+            .max_by(|x, y| x.eigenvalue.re.total_cmp(&y.eigenvalue.re))
+        {
+            least.push((p.speed_m_s, m.eigenvalue.re, m.eigenvalue.im));
+        }
+        // The cantilever wing at the trim angle, nonlinear and linear.
+        let mut d = deck::read_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &[])?;
+        d.set_root_aoa_deg(p.root_aoa_deg);
+        d.set_gravity(true);
+        let m = d.to_model()?;
+        let sys = flexwing::system::System::with_options(&m, &d.system_options(true))?;
+        let inputs = sys.operating_point().at_speed(p.speed_m_s);
+        let mut params = d.steady_params();
+        params.load_steps = params.load_steps.max(10);
+        params.check_stability = false;
+        let x_lin = sys.initial_state_at(&inputs);
+        if let Ok(ms) = flexwing::modes::modes_at(&sys, &inputs, &x_lin, 5) {
+            for md in ms {
+                lin_pts.push((md.eigenvalue.re, md.eigenvalue.im));
+                rows.push(vec![1.0, p.speed_m_s, md.eigenvalue.re, md.eigenvalue.im]);
+            }
+        }
+        if let Ok(st) = flexwing::static_solve::solve_at(&sys, &inputs, &params, None) {
+            if let Ok(ms) = flexwing::modes::modes_at(&sys, &inputs, &st.x, 5) {
+                for md in ms {
+                    nl_pts.push((md.eigenvalue.re, md.eigenvalue.im));
+                    rows.push(vec![2.0, p.speed_m_s, md.eigenvalue.re, md.eigenvalue.im]);
+                }
+            }
+        }
+    }
+    table::write_csv(
+        &dir.join("fig14_roots.csv"),
+        &[
+            "analysis (0 complete aircraft, 1 linear wing, 2 nonlinear wing at trim angle)",
+            "speed_m_s",
+            "re",
+            "im",
+        ],
+        &rows,
+    )?;
+    let mut chart = Chart::new(
+        "Fig. 14: aeroelastic roots, 20-45 m/s",
+        "Re s [1/s]",
+        "Im s [rad/s]",
+    );
+    chart
+        .series
+        .push(Series::new("complete aircraft", full_pts.clone(), Style::Points).colored(0));
+    chart
+        .series
+        .push(Series::new("linear wing", lin_pts.clone(), Style::Points).colored(1));
+    chart.series.push(
+        Series::new(
+            "nonlinear wing at the trim angle",
+            nl_pts.clone(),
+            Style::Points,
+        )
+        .colored(2),
+    );
+    let mut zoom = chart.clone();
+    zoom.title = "near the imaginary axis".into();
+    zoom.x_range = Some((-1.5, 0.5));
+    plot::draw_stacked_png_svg(
+        dir,
+        "fig14_aeroelastic_roots",
+        "Fig. 14: aeroelastic roots",
+        &[chart, zoom],
+    )?;
+    // First crossing of the least-damped elastic root.
+    let crossing = least
+        .windows(2)
+        .find(|w| w[0].1 < 0.0 && w[1].1 >= 0.0)
+        .map(|w| {
+            let f = -w[0].1 / (w[1].1 - w[0].1);
+            (
+                w[0].0 + f * (w[1].0 - w[0].0),
+                w[0].2 + f * (w[1].2 - w[0].2),
+            )
+        });
+    let text = match crossing {
+        Some((u, w)) => format!(
+            "The complete aircraft flutters at {u:.2} m/s, {w:.2} rad/s (least-damped elastic root \
+             crossing, interpolated between 1 m/s steps)."
+        ),
+        None => format!(
+            "No elastic root of the complete aircraft crosses into the right half-plane between 20 \
+             and 45 m/s (least damped at 45 m/s: Re s = {:.3} 1/s); the paper's unstable root is not \
+             reproduced with this aircraft's data.",
+            least.last().map_or(f64::NAN, |l| l.1)
+        ),
+    };
+    writeln!(
+        report,
+        "## Fig. 14: aeroelastic roots of the complete aircraft against the cantilever wing\n\n\
+         The trimmed free aircraft (flexible) from 20 to 45 m/s in 1 m/s steps, against the \
+         cantilever wing (gravity on) linearised about the undeformed wing and about its \
+         nonlinear steady state at the aircraft's trim angle of attack at each speed. \
+         {text} Trim failures: {}.\n",
+        sweep.failures.len()
+    )?;
+    Ok(
+        json!({"flutter": crossing.map(|(u, w)| json!({"speed_m_s": u, "frequency_rad_s": w})), "failures": sweep.failures}),
+    )
 }

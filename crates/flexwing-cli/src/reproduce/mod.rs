@@ -97,12 +97,20 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         out.insert("fig2".into(), f2);
         let (f8, upward) = tip_load_flutter(&dir, &mut report)?;
         out.insert("fig8_fig9".into(), f8);
-        out.insert("fig6".into(), fig6(&dir, &mut report, &tip_curves, &upward)?);
+        out.insert(
+            "fig6".into(),
+            fig6(&dir, &mut report, &tip_curves, &upward)?,
+        );
     }
     if plane {
         out.insert("table4".into(), aircraft::table4(&dir, &mut report)?);
-        out.insert("fig10_fig11".into(), aircraft::fig10_fig11(&dir, &mut report)?);
+        out.insert(
+            "fig10_fig11".into(),
+            aircraft::fig10_fig11(&dir, &mut report)?,
+        );
+        out.insert("fig12".into(), aircraft::fig12(&dir, &mut report)?);
         out.insert("fig13".into(), aircraft::fig13(&dir, &mut report)?);
+        out.insert("fig14".into(), aircraft::fig14(&dir, &mut report)?);
     }
     table::write_text(&dir.join("REPORT.md"), &report)?;
     table::commit_outputs()?;

@@ -47,7 +47,7 @@
 //! air (0.27 % less at 7.25°) and put the profile drag along the chord, so a rigid trim of the
 //! full code differs from this one in the third digit of α. Items 2 and 3 with
 //! [`Airloads::QuasiSteady`] use those loads instead (still without the rate terms); item 4
-//! adds the apparent mass, and agrees with the full solver to 1e-4 (see
+//! adds the apparent mass, and agrees with the full solver to 2e-4 (see
 //! [`consistent_longitudinal`]).
 //!
 //! # Against theory.md §10.2 (the aircraft of §4.1, §4.4 at 25 m/s; module tests)

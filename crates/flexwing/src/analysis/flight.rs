@@ -400,7 +400,9 @@ pub fn flight_modes(
         if out[i].name == FlightModeKind::DutchRoll {
             if dutch_roll_seen && out[i].eigenvalue.re <= 0.0 {
                 out[i].name = FlightModeKind::Aero;
-                out[i].description.push_str(" (inflow lag oscillating with roll)");
+                out[i]
+                    .description
+                    .push_str(" (inflow lag oscillating with roll)");
             }
             dutch_roll_seen = true;
         }

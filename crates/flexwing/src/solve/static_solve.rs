@@ -177,6 +177,32 @@ impl Problem for SteadyProblem<'_> {
 /// 4 tan(phi/4), so 0.5 is about 28 degrees).
 const MAX_ROTATION_STEP: f64 = 0.5;
 
+/// The linear steady state about the undeformed state at `inputs`: one exact Newton step
+/// x = x0 − A(x0)⁻¹ R(x0) from [`System::initial_state_at`] (linear structure and linearised
+/// airloads about the undeformed geometry; the reactions are the linearised loads). The
+/// "linear" analysis of the paper's comparisons.
+pub fn linear_solve(system: &System, inputs: &Inputs) -> Result<Vec<f64>, SolveError> {
+    system.check_inputs(inputs)?;
+    let problem = SteadyProblem::new(system, inputs.clone());
+    let mut x = system.initial_state_at(inputs);
+    let mut r = vec![0.0; system.len()];
+    problem.residual(&x, &mut r);
+    let mut vals = Vec::new();
+    problem.jacobian(&x, &mut vals);
+    let lu = structure(system)?.factor(&vals)?;
+    let mut dx = faer::Mat::<f64>::from_fn(system.len(), 1, |i, _| -r[i]);
+    lu.solve_in_place(dx.as_mut());
+    for (i, xi) in x.iter_mut().enumerate() {
+        *xi += dx[(i, 0)];
+    }
+    if x.iter().any(|v| !v.is_finite()) {
+        return Err(SolveError::SingularJacobian {
+            detail: "the linear solution is not finite".into(),
+        });
+    }
+    Ok(x)
+}
+
 /// Reusable symbolic analysis for repeated steady solves of the same system.
 pub fn structure(system: &System) -> Result<SparseStructure, SolveError> {
     SparseStructure::new(system.len(), system.pattern_a())

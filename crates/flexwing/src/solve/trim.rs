@@ -162,10 +162,11 @@ fn unmet_condition(system: &System, inputs: &Inputs, params: &SteadyParams, x0: 
     let _ = crate::newton::solve(&problem, &st, &mut x, &params.newton);
     let mut r = vec![0.0; system.len()];
     problem.residual(&x, &mut r);
-    let (worst, size) = r
-        .iter()
-        .enumerate()
-        .fold((0, 0.0f64), |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b });
+    let (worst, size) =
+        r.iter().enumerate().fold(
+            (0, 0.0f64),
+            |b, (i, v)| if v.abs() > b.1 { (i, v.abs()) } else { b },
+        );
     let controls: Vec<String> = system
         .control_values(&x)
         .iter()
