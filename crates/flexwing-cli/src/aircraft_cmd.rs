@@ -174,6 +174,66 @@ pub fn write_trim_files(dir: &std::path::Path, sweep: &TrimSweep) -> Result<()> 
     plot::draw_png_svg(dir, "trim", &chart)
 }
 
+/// The classical check (theory §10.2) of an aircraft: the rigid aircraft's quasi-steady trim, its
+/// stability derivatives and 4x4 longitudinal model, and the rigid-body model with the same
+/// section loads and the apparent mass. None if the model has no "elevator" and "thrust".
+fn rigid_reference(model: &Model, speed: f64) -> Option<serde_json::Value> {
+    use flexwing::aircraft::rigid::{self, Airloads, ConsistentOptions, LongitudinalOptions};
+    let setup = rigid::TrimSetup::by_name(model, "elevator", "thrust").ok()?;
+    let mut flight = rigid::SteadyFlight::from_model(model);
+    flight.speed = speed;
+    let strip = rigid::rigid_trim(model, &flight, &setup).ok()?;
+    let lon = rigid::longitudinal(model, &strip, &LongitudinalOptions::default()).ok()?;
+    let qs = rigid::rigid_trim_with(model, &flight, &setup, Airloads::QuasiSteady).ok()?;
+    let con = rigid::consistent_longitudinal(model, &qs, &ConsistentOptions::default()).ok()?;
+    let pair = |w: f64, z: f64| json!({"frequency_rad_s": w, "damping_ratio": z});
+    Some(json!({
+        "trim": {"alpha_deg": strip.alpha.to_degrees(), "elevator_deg": strip.elevator.to_degrees(), "thrust_n": strip.thrust},
+        "derivatives": lon.derivatives,
+        "four_by_four": {
+            "phugoid": pair(lon.phugoid.omega_n, lon.phugoid.zeta),
+            "short_period": pair(lon.short_period.omega_n, lon.short_period.zeta),
+        },
+        "same_loads_rigid_body": {
+            "phugoid": pair(con.phugoid.omega_n, con.phugoid.zeta),
+            "short_period": pair(con.short_period.omega_n, con.short_period.zeta),
+        },
+    }))
+}
+
+/// Text of [`rigid_reference`].
+fn rigid_reference_text(r: &serde_json::Value) -> String {
+    let d = &r["derivatives"];
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let mut t = format!(
+        "rigid-aircraft reference (theory §10.2, strip-theory trim at alpha {:.3} deg): \
+         Z_alpha {:.2} m/s^2, M_alpha {:.3} 1/s^2, M_q {:.3} 1/s, Z_u {:.4} 1/s, X_u {:.5} 1/s\n",
+        f(&r["trim"]["alpha_deg"]),
+        f(&d["z_alpha"]),
+        f(&d["m_alpha"]),
+        f(&d["m_q"]),
+        f(&d["z_u"]),
+        f(&d["x_u"])
+    );
+    for (label, key) in [
+        ("4x4 longitudinal model", "four_by_four"),
+        (
+            "rigid body, same quasi-steady loads and apparent mass",
+            "same_loads_rigid_body",
+        ),
+    ] {
+        let m = &r[key];
+        t.push_str(&format!(
+            "  {label}: phugoid {:.4} rad/s, damping {:.4}; short period {:.4} rad/s, damping {:.4}\n",
+            f(&m["phugoid"]["frequency_rad_s"]),
+            f(&m["phugoid"]["damping_ratio"]),
+            f(&m["short_period"]["frequency_rad_s"]),
+            f(&m["short_period"]["damping_ratio"])
+        ));
+    }
+    t
+}
+
 /// The JSON of one classified root.
 pub fn mode_json(m: &FlightMode) -> serde_json::Value {
     json!({
@@ -258,6 +318,7 @@ pub fn run_flight_modes(args: &FlightModesArgs) -> Result<()> {
                 json!({
                     "trim": p,
                     "modes": ms.iter().map(mode_json).collect::<Vec<_>>(),
+                    "rigid_aircraft": rigid_reference(&l.model, p.speed_m_s),
                 })
             })
             .collect();
@@ -303,6 +364,9 @@ pub fn run_flight_modes(args: &FlightModesArgs) -> Result<()> {
                 &["root", "s [1/s]", "|s| [rad/s]", "damping", "eigenvector"],
                 &rows,
             ));
+            if let Some(r) = rigid_reference(&l.model, p.speed_m_s) {
+                text.push_str(&rigid_reference_text(&r));
+            }
         }
         for f in &failures {
             text.push_str(&format!("FAILED: {f}\n"));

@@ -227,3 +227,59 @@ fn a_sweep_whose_speeds_all_fail_exits_non_zero() {
     assert!(err.contains("the stability answer is unknown"), "{err}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("speeds FAILED"));
 }
+
+#[test]
+fn trim_and_flight_modes_of_the_built_in_aircraft() {
+    let dir = temp_dir("aircraft");
+    let t = flexwing_json(&["trim", "--json", "--speeds", "24:26:1"], &dir);
+    let points = t["points"].as_array().unwrap();
+    assert_eq!(points.len(), 3, "{t}");
+    for p in points {
+        for key in ["speed_m_s", "root_aoa_deg", "elevator_deg", "thrust_n"] {
+            assert!(p[key].is_f64(), "{key}: {p}");
+        }
+        let tip = p["tip_displacement"].as_array().unwrap();
+        assert_eq!(tip.len(), 3);
+        // The symmetric aircraft: its lateral trim force is zero.
+        let side = p["controls"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c[0] == "side_force")
+            .unwrap();
+        assert!(side[1].as_f64().unwrap().abs() < 1e-9, "{side}");
+    }
+    // The flexible aircraft needs less angle at higher speed (paper Fig. 10).
+    let aoa: Vec<f64> = points
+        .iter()
+        .map(|p| p["root_aoa_deg"].as_f64().unwrap())
+        .collect();
+    assert!(aoa[0] > aoa[1] && aoa[1] > aoa[2], "{aoa:?}");
+    let m = flexwing_json(&["flight-modes", "--json", "--count", "40"], &dir);
+    let modes = m["modes"].as_array().unwrap();
+    let names: Vec<&str> = modes.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    for want in ["neutral", "phugoid", "dutch_roll", "spiral"] {
+        assert!(names.contains(&want), "{names:?}");
+    }
+    // Neutral roots are never reported as instabilities.
+    for r in modes.iter().filter(|r| r["name"] == "neutral") {
+        assert_eq!(r["damping_ratio"].as_f64().unwrap(), 0.0);
+    }
+    assert!(
+        m["rigid_aircraft"]["four_by_four"]["phugoid"]["frequency_rad_s"].is_f64(),
+        "{m}"
+    );
+    // A deck that is not a free aircraft is refused with a clear message.
+    let out = flexwing(
+        &[
+            "trim",
+            "--set",
+            "supports.root=clamped",
+            "--set",
+            "trim.enabled=false",
+        ],
+        &dir,
+    );
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("[trim]"));
+}

@@ -17,16 +17,14 @@ fn aircraft(overrides: &[&str]) -> Model {
 
 /// Prony start: y_{n+1} = a y_n + b y_{n-1} + d on uniform samples spaced h.
 fn prony(h: f64, y: &[f64]) -> Complex64 {
-    let rows = y.len() - 2;
-    let mut m = DMatrix::zeros(rows, 3);
-    let mut r = DVector::zeros(rows);
-    for n in 0..rows {
-        m[(n, 0)] = y[n + 1];
-        m[(n, 1)] = y[n];
-        m[(n, 2)] = 1.0;
-        r[n] = y[n + 2];
+    let mut n3 = nalgebra::Matrix3::zeros();
+    let mut r3 = nalgebra::Vector3::zeros();
+    for w in y.windows(3) {
+        let row = nalgebra::Vector3::new(w[1], w[0], 1.0);
+        n3 += row * row.transpose();
+        r3 += row * w[2];
     }
-    let sol = m.svd(true, true).solve(&r, 1e-14).unwrap();
+    let sol = n3.lu().solve(&r3).unwrap();
     let (a, b) = (sol[0], sol[1]);
     let disc = Complex64::new(a * a + 4.0 * b, 0.0).sqrt();
     let z = (Complex64::new(a, 0.0) + disc) / 2.0;
@@ -36,57 +34,83 @@ fn prony(h: f64, y: &[f64]) -> Complex64 {
 
 /// Least-squares fit of y = c + e^{σ t}(A cos ωt + B sin ωt): (σ, ω, rms residual / max |y - c|).
 fn fit(t: &[f64], y: &[f64]) -> (f64, f64, f64) {
-    let h = t[1] - t[0];
-    let s0 = prony(h, y);
+    // Prony on about 50 of the samples (a step of a few hundredths of a period or more).
+    let k = (t.len() / 50).max(1);
+    let sub: Vec<f64> = y.iter().step_by(k).copied().collect();
+    let s0 = prony(t[k] - t[0], &sub);
     let t0 = t[0];
-    let mut p = [0.0, 0.0, 0.0, s0.re, s0.im];
-    // Linear part for the start.
-    let lin = |sig: f64, om: f64| {
-        let mut m = DMatrix::zeros(t.len(), 3);
-        for (i, &ti) in t.iter().enumerate() {
-            let tt = ti - t0;
-            let e = (sig * tt).exp();
-            m[(i, 0)] = 1.0;
-            m[(i, 1)] = e * (om * tt).cos();
-            m[(i, 2)] = e * (om * tt).sin();
-        }
-        m.svd(true, true)
-            .solve(&DVector::from_column_slice(y), 1e-14)
-            .unwrap()
+    let model = |p: &[f64; 5], tt: f64| {
+        let e = (p[3] * tt).exp();
+        let (c, s) = ((p[4] * tt).cos(), (p[4] * tt).sin());
+        (
+            p[0] + e * (p[1] * c + p[2] * s),
+            nalgebra::Vector5::new(
+                1.0,
+                e * c,
+                e * s,
+                tt * e * (p[1] * c + p[2] * s),
+                tt * e * (-p[1] * s + p[2] * c),
+            ),
+        )
     };
-    let l = lin(p[3], p[4]);
+    let cost = |p: &[f64; 5]| {
+        t.iter()
+            .zip(y)
+            .map(|(&ti, &yi)| (yi - model(p, ti - t0).0).powi(2))
+            .sum::<f64>()
+    };
+    // Linear coefficients at the Prony roots.
+    let mut p = [0.0, 0.0, 0.0, s0.re, s0.im];
+    let mut n3 = nalgebra::Matrix3::zeros();
+    let mut r3 = nalgebra::Vector3::zeros();
+    for (&ti, &yi) in t.iter().zip(y) {
+        let g = model(&p, ti - t0).1;
+        let row = nalgebra::Vector3::new(g[0], g[1], g[2]);
+        n3 += row * row.transpose();
+        r3 += row * yi;
+    }
+    let l = n3.lu().solve(&r3).unwrap();
     p[0] = l[0];
     p[1] = l[1];
     p[2] = l[2];
-    let mut rms = 0.0;
-    for _ in 0..30 {
-        let mut j = DMatrix::zeros(t.len(), 5);
-        let mut r = DVector::zeros(t.len());
-        let mut ss = 0.0;
-        for (i, &ti) in t.iter().enumerate() {
-            let tt = ti - t0;
-            let e = (p[3] * tt).exp();
-            let (c, s) = ((p[4] * tt).cos(), (p[4] * tt).sin());
-            let f = p[0] + e * (p[1] * c + p[2] * s);
-            r[i] = y[i] - f;
-            ss += r[i] * r[i];
-            j[(i, 0)] = 1.0;
-            j[(i, 1)] = e * c;
-            j[(i, 2)] = e * s;
-            j[(i, 3)] = tt * e * (p[1] * c + p[2] * s);
-            j[(i, 4)] = tt * e * (-p[1] * s + p[2] * c);
+    // Levenberg-Marquardt on all five.
+    let mut mu = 1e-6;
+    let mut c0 = cost(&p);
+    for _ in 0..200 {
+        let mut jtj = nalgebra::Matrix5::zeros();
+        let mut jtr = nalgebra::Vector5::zeros();
+        for (&ti, &yi) in t.iter().zip(y) {
+            let (f, g) = model(&p, ti - t0);
+            jtj += g * g.transpose();
+            jtr += g * (yi - f);
         }
-        rms = (ss / t.len() as f64).sqrt();
-        let dp = j.svd(true, true).solve(&r, 1e-14).unwrap();
+        let mut damped = jtj;
         for k in 0..5 {
-            p[k] += dp[k];
+            damped[(k, k)] *= 1.0 + mu;
         }
-        if dp[3].abs() + dp[4].abs() < 1e-13 {
-            break;
+        let Some(dp) = damped.cholesky().map(|c| c.solve(&jtr)) else {
+            mu *= 10.0;
+            continue;
+        };
+        let trial = std::array::from_fn(|k| p[k] + dp[k]);
+        let c1 = cost(&trial);
+        if c1.is_finite() && c1 <= c0 {
+            let small = dp[3].abs() + dp[4].abs() < 1e-14 * (1.0 + p[3].abs() + p[4].abs());
+            p = trial;
+            c0 = c1;
+            mu = (mu * 0.1).max(1e-12);
+            if small {
+                break;
+            }
+        } else {
+            mu *= 10.0;
+            if mu > 1e12 {
+                break;
+            }
         }
     }
     let big = y.iter().map(|v| (v - p[0]).abs()).fold(0.0, f64::max);
-    (p[3], p[4], rms / big)
+    (p[3], p[4], (c0 / t.len() as f64).sqrt() / big)
 }
 
 /// Vertical (a3) airload on the nodes of member `member` [N] at state x with rates xd: the
@@ -364,8 +388,8 @@ fn scratch_sp() {
     let reference = ff.reference();
     let march = Transient::at(sys, &trim.inputs).unwrap();
     let m = first_of(&modes, FlightModeKind::ShortPeriod).unwrap();
-    for amp in [0.001, 0.01, 0.05] {
-        for (a, b) in [(0.1, 2.0), (0.1, 1.2), (0.3, 2.0), (0.05, 0.9)] {
+    for amp in [0.0005, 0.001, 0.01] {
+        for (a, b) in [(0.1, 2.0), (0.1, 1.2), (0.3, 2.0), (0.05, 0.9), (0.05, 1.5)] {
             let x0 = release_along(sys, &trim.steady.x, &m.vector, amp).unwrap();
             let params = TransientParams {
                 dt: 0.0025,
