@@ -522,7 +522,7 @@ pub(super) fn fig12(dir: &Path, report: &mut String) -> Result<serde_json::Value
 /// (about the undeformed wing) and nonlinear (about the steady state at the aircraft's trim
 /// angle), over speed; the complete aircraft's first oscillatory instability.
 pub(super) fn fig14(dir: &Path, report: &mut String) -> Result<serde_json::Value> {
-    let speeds = speeds(20.0, 45.0, 1.0);
+    let speeds = speeds(20.0, 50.0, 2.0);
     let a = aircraft(1.0, false)?;
     let sweep = a.sweep(&speeds);
     let mut full_pts = Vec::new();
@@ -590,7 +590,7 @@ pub(super) fn fig14(dir: &Path, report: &mut String) -> Result<serde_json::Value
         &rows,
     )?;
     let mut chart = Chart::new(
-        "Fig. 14: aeroelastic roots, 20-45 m/s",
+        "Fig. 14: aeroelastic roots, 20-50 m/s",
         "Re s [1/s]",
         "Im s [rad/s]",
     );
@@ -617,33 +617,53 @@ pub(super) fn fig14(dir: &Path, report: &mut String) -> Result<serde_json::Value
         "Fig. 14: aeroelastic roots",
         &[chart, zoom],
     )?;
-    // First crossing of the least-damped elastic root.
+    // First crossing of the least-damped elastic root, bracketed on the grid and bisected to
+    // 0.01 m/s (a trim and an eigen solve per step), following the root nearest in frequency.
+    let least_at = |u: f64, near: f64| -> Option<(f64, f64)> {
+        let t = a.trim_at(u).ok()?;
+        let modes = a.flight.flight_modes(&t, 60).ok()?;
+        modes
+            .iter()
+            .filter(|m| m.name == FlightModeKind::Elastic && m.eigenvalue.im > 1e-6)
+            .min_by(|x, y| {
+                (x.eigenvalue.im - near)
+                    .abs()
+                    .total_cmp(&(y.eigenvalue.im - near).abs())
+            })
+            .map(|m| (m.eigenvalue.re, m.eigenvalue.im))
+    };
     let crossing = least
         .windows(2)
         .find(|w| w[0].1 < 0.0 && w[1].1 >= 0.0)
-        .map(|w| {
-            let f = -w[0].1 / (w[1].1 - w[0].1);
-            (
-                w[0].0 + f * (w[1].0 - w[0].0),
-                w[0].2 + f * (w[1].2 - w[0].2),
-            )
+        .and_then(|w| {
+            let (mut lo, mut hi, mut freq) = (w[0].0, w[1].0, w[1].2);
+            while hi - lo > 0.01 {
+                let mid = 0.5 * (lo + hi);
+                let (re, im) = least_at(mid, freq)?;
+                freq = im;
+                if re < 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            Some((0.5 * (lo + hi), freq))
         });
     let text = match crossing {
         Some((u, w)) => format!(
             "The complete aircraft flutters at {u:.2} m/s, {w:.2} rad/s (least-damped elastic root \
-             crossing, interpolated between 1 m/s steps)."
+             crossing, bisected to 0.01 m/s)."
         ),
         None => format!(
             "No elastic root of the complete aircraft crosses into the right half-plane between 20 \
-             and 45 m/s (least damped at 45 m/s: Re s = {:.3} 1/s); the paper's unstable root is not \
-             reproduced with this aircraft's data.",
+             and 50 m/s (least damped at 50 m/s: Re s = {:.3} 1/s).",
             least.last().map_or(f64::NAN, |l| l.1)
         ),
     };
     writeln!(
         report,
         "## Fig. 14: aeroelastic roots of the complete aircraft against the cantilever wing\n\n\
-         The trimmed free aircraft (flexible) from 20 to 45 m/s in 1 m/s steps, against the \
+         The trimmed free aircraft (flexible) from 20 to 50 m/s in 2 m/s steps, against the \
          cantilever wing (gravity on) linearised about the undeformed wing and about its \
          nonlinear steady state at the aircraft's trim angle of attack at each speed. \
          {text} Trim failures: {}.\n",
