@@ -187,7 +187,10 @@ fn too_many_inflow_states() {
     deck_refused(
         "inflow_states_50.toml",
         &["flutter"],
-        &["members.wing.aero.inflow_states", "must be between 1 and"],
+        &[
+            "members.wing.aero.inflow_states",
+            "must be between 0 (quasi-steady",
+        ],
     );
 }
 

@@ -539,7 +539,8 @@ fn more_inflow_states_than_peters_supports_are_refused_with_the_field() {
     .expect_err("11 inflow states accepted")
     .to_string();
     assert!(
-        e.contains("inflow_states") && e.contains("between 1 and 10"),
+        e.contains("inflow_states")
+            && e.contains("between 0 (quasi-steady airloads, no inflow) and 10"),
         "{e}"
     );
     let ok = deck::parse_str(

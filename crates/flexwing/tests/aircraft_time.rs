@@ -41,8 +41,8 @@ fn nearly_rigid_trim() -> (Model, FreeFlight, TrimSolution, Vec<FlightMode>) {
 }
 
 /// The largest real part of the flight roots (neutral translations and heading left out): the
-/// growth rate a free motion about the trim may have to first order, for `run_checked`. (The
-/// library's `largest_growth_rate` asks the pencil at s = 0, where the free-free A is singular.)
+/// growth rate a free motion about the trim may have to first order, for `run_checked`, from
+/// the classified roots (the spiral of the rigid aircraft is unstable, +0.088 1/s).
 fn flight_growth_rate(modes: &[FlightMode]) -> f64 {
     modes
         .iter()
@@ -261,7 +261,7 @@ fn the_phugoid_history_has_the_period_and_decay_rate_of_its_eigenvalue() {
     assert!((0.25..0.35).contains(&s.norm()) && s.re < 0.0, "{s}");
     // Period 2π/Im s ≈ 21.1 s: 65 s are three periods, over which it decays to e^{65 Re s} ≈
     // 16 %. The first 2 s are left out of the fit (see release_and_fit). Amplitude 0.1 m: the
-    // speed change is then ≈ 0.04 m/s, so nonlinear effects (second order) stay far below 2 %.
+    // speed change is then ≈ 0.03 m/s, so nonlinear effects (second order) stay far below 2 %.
     // dt = 0.05 s resolves the phugoid (420 steps a period) and both schemes converged to 0.02 %
     // at it (halving dt changed σ and ω by less than 0.02 %); BDF2 damps the unresolved inflow
     // and elastic roots, the midpoint rule does not but is not disturbed by them here.
@@ -298,7 +298,10 @@ fn the_short_period_history_has_the_frequency_and_decay_rate_of_its_eigenvalue()
     // dominated by the first half-cycle and measures both σ and ω. Amplitude 1 mm (pitch about
     // 1e-4 rad): at 1 cm the fitted ω is off by 0.06 %, at 1 mm by 0.01 % (the tail of the
     // window is where a second-order contamination shows against a decayed signal).
-    // dt = 0.01 s: |s| Δt = 0.05; halving it moves σ and ω by less than 0.1 %.
+    // dt = 0.01 s: |s| Δt = 0.05. Halving dt (0.02, 0.01, 0.005, 0.0025 s) takes the error in
+    // ω from 0.48 to 0.12, 0.034 and 0.013 % with BDF2 (second order), from 0.12 to 0.033, 0.012
+    // and 0.007 % with the midpoint rule. Only the pitch is fitted: the short period hardly
+    // changes the speed (its forward displacement is 4 % off a damped sinusoid).
     for scheme in [Scheme::Bdf2, Scheme::Theta(0.5)] {
         let (pitch, _) = release_and_fit(&ff, &trim, &modes, short, 0.001, scheme, 0.01, 1.5, 0.05);
         let (es, ew) = relative_errors(&pitch, s);
@@ -413,8 +416,10 @@ fn a_small_elevator_step_gives_the_expected_pitch_response() {
     );
     // The instantaneous change of the tail lift: ½ρU² S_h c_lδ Δδ with the deck's ρ = 0.0889
     // kg/m^3, U = 25 m/s, S_h = 5 m × 0.5 m and c_lδ = 2.5 /rad (models/patil-aircraft.toml):
-    // 3.03 N per degree. After the first step (0.01 s) the aircraft has begun to pitch, which
-    // gives some of it back (computed: 0.937 of it).
+    // 3.03 N per degree (to a few % more or less: the chordwise speed is U cos α, the lift
+    // tilted by α, the flap also changes the drag and the suction). After the first step
+    // (0.01 s) the tail has begun to move (the pitch rate and its heave raise its angle of
+    // attack), which gives some of it back (computed: 0.936 of it).
     let one_degree = 1f64.to_radians();
     let per_degree = 0.5 * 0.0889 * 25.0f64.powi(2) * (5.0 * 0.5) * 2.5 * one_degree;
     let (dt, steps) = (0.01, 200);
@@ -433,8 +438,9 @@ fn a_small_elevator_step_gives_the_expected_pitch_response() {
             history[0].2 - tail_lift,
             -sign * per_degree
         );
-        // Nose up (down) from the first step on, and by much more than noise after 2 s
-        // (computed: 1.36 deg; round-off is 1e-10 deg).
+        // Nose up (down) from the first step on (computed: 5e-4 deg after 0.01 s), and by far
+        // more than noise after 2 s: at least 0.5 deg (computed: 1.36 deg; the march's lateral
+        // round-off drift is 1e-11 m).
         assert!(
             history.iter().all(|&(_, pitch, _)| sign * pitch > 0.0),
             "{what}: the pitch change has the wrong sign somewhere"
@@ -510,7 +516,7 @@ fn invariants(
     x: &[f64],
 ) -> (Vector3<f64>, Vector3<f64>, f64) {
     let (mut linear, mut angular, mut energy) = (Vector3::zeros(), Vector3::zeros(), 0.0);
-    for e in 0..system.n_elements() {
+    for (e, inverse_mass) in inverse_masses.iter().enumerate() {
         let s = system.element_state(x, e);
         let t = element_rotation(system, x, e);
         let dl = system.element_length(e);
@@ -528,8 +534,7 @@ fn invariants(
         );
         energy += 0.5
             * dl
-            * ((inverse_masses[e] * ph).dot(&ph)
-                + (model.elements[e].section.compliance * fm).dot(&fm));
+            * ((inverse_mass * ph).dot(&ph) + (model.elements[e].section.compliance * fm).dot(&fm));
     }
     (linear, angular, energy)
 }
@@ -545,8 +550,9 @@ struct Spin {
     energy: f64,
     /// Total angle turned by the first element (sum of the step increments) [rad].
     turned: f64,
-    /// Largest |c| of the reference node's WM parameters, and the number of chart switches seen.
+    /// Largest |c| of the reference node's WM parameters.
     largest_parameter: f64,
+    /// Chart switches of the reference node's parameters seen.
     switches: usize,
     /// Rotation of the reference node at the end (a).
     end_rotation: Matrix3<f64>,
@@ -651,11 +657,14 @@ fn spin(omega: Vector3<f64>, dt: f64, duration: f64) -> Spin {
 #[test]
 fn a_free_body_turns_through_full_turns_and_keeps_its_momentum_and_energy() {
     // The stiff aircraft (x1e4) without air (aerodynamics off) or gravity, released spinning
-    // about its centre of mass at π/2 rad/s (a full turn in 4 s), marched 5 s with BDF2: about
-    // a1 (pitch; a principal axis by the symmetry of the aircraft) and about a2 (roll; not a
-    // principal axis: the fin makes J23 = 2.5 kg m^2 of J22 = 2249, J33 = 2338 kg m^2, so the
-    // body wobbles). Torque-free: linear momentum, angular momentum about the centre of mass
-    // and energy are constants of the motion.
+    // about its centre of mass at π/2 rad/s (a full turn in 4 s), marched 5 s with BDF2. About
+    // a1 (pitch): a principal axis by the symmetry of the aircraft, a steady spin. About a2
+    // (roll): the intermediate axis (flexwing::aircraft::rigid::mass_properties: J11 = 289,
+    // J22 = 2249, J33 = 2338 kg m^2) and not quite principal (the fin makes J23 = 2.5 kg m^2,
+    // the principal axis 0.03 rad off a2): an unstable spin (growth about
+    // ω √((J33−J22)(J22−J11)/(J11 J33)) = 0.8 1/s), and the angular velocity wobbles by 34 %
+    // within 5 s. Torque-free either way: linear momentum, angular momentum about the centre
+    // of mass and energy (kinetic plus strain) are constants of the motion.
     let w = std::f64::consts::FRAC_PI_2;
     let duration = 5.0;
     let mut pitching = None;
@@ -671,16 +680,18 @@ fn a_free_body_turns_through_full_turns_and_keeps_its_momentum_and_energy() {
             "{coarse:?}"
         );
         // Linear momentum: the node equilibrium rows balance every force in every step, so it
-        // is kept to round-off (computed: 1e-11 of M ω ℓ).
+        // is kept to round-off (computed: below 3e-11 of M ω ℓ).
         assert!(
             coarse.linear < 1e-9 && fine.linear < 1e-9,
             "{coarse:?} {fine:?}"
         );
         // Angular momentum and energy: a time-step error. BDF2 starts with one backward-Euler
-        // step, whose error ½(ωΔt)² in the rotation leaves an O((ωΔt)²) offset in both; after
-        // it the second-order steps drift by O((ωΔt)³) per radian. Tolerance 2(ωΔt)² = 4.9e-4
-        // (computed: 5.2e-5 and 1.0e-4 pitching, 1.9e-4 and 3.8e-4 rolling), and the error
-        // must fall as Δt² (computed ratio 0.245 on halving).
+        // step, first order (it shrinks a vector turning at ω by (ωΔt)²/2, its energy by
+        // (ωΔt)² = 2.5e-4); the offset that step leaves is reached within three steps and
+        // hardly moves after (the BDF2 steps are second order, their damping ω⁴Δt³/4 = 1.5e-6
+        // per second). Tolerance 2(ωΔt)² = 4.9e-4 (computed: 5.2e-5 and 1.0e-4 pitching,
+        // 1.9e-4 and 3.8e-4 rolling), and the error must fall as Δt² (computed: ratio 0.245 on
+        // halving, also from 0.02 to 0.01 s).
         let tolerance = 2.0 * wdt * wdt;
         for (what, c, f) in [
             ("angular momentum", coarse.angular, fine.angular),

@@ -1016,10 +1016,12 @@ fn settings_are_validated() {
         "solver.max_step_halvings",
         "at most 50",
     );
+    // 0 inflow states: quasi-steady airloads (no Peters states), a valid choice; 11 is not.
+    assert!(parse_with(&aero, &["beam.aero.inflow_states=0"]).is_ok());
     expect_error(
-        parse_with(&aero, &["beam.aero.inflow_states=0"]),
+        parse_with(&aero, &["beam.aero.inflow_states=11"]),
         "members.beam.aero.inflow_states",
-        "between 1 and",
+        "between 0 (quasi-steady",
     );
     expect_error(
         parse(&aero.replace(

@@ -313,8 +313,9 @@ fn parallel(u: &[Complex64], v: &[Complex64]) -> f64 {
 /// Every pair returned has passed a residual check ([`MAX_RELATIVE_RESIDUAL`]): faer's
 /// Krylov-Schur can report spurious Ritz pairs as converged on non-normal pencils. When pairs
 /// fail the check the search is repeated with a larger subspace and another start vector.
-/// Returns the pairs sorted by distance to the shift. Errors if the shifted matrix is singular
-/// (choose another shift) or if fewer than `count` pairs pass.
+/// Returns the pairs sorted by distance to the shift. If the shifted matrix is singular (a root at
+/// the shift), it factors 1e-3 (1 + |shift|) to the left of it instead; errors if that is
+/// singular too, or if fewer than `count` pairs pass.
 pub fn eigen_near(
     pencil: &Pencil,
     shift: Complex64,
@@ -322,7 +323,18 @@ pub fn eigen_near(
 ) -> Result<Vec<Eigenpair>, SolveError> {
     let n = pencil.n();
     let count = count.min(n.saturating_sub(2)).max(1);
-    let lu = pencil.shifted_lu(shift)?;
+    // A root exactly at the shift makes A + shift B singular (shift 0 on a free-flying model,
+    // whose translations are null vectors of A): factor just beside it instead.
+    let (lu, used) = match pencil.shifted_lu(shift) {
+        Ok(lu) => (lu, shift),
+        Err(e) => {
+            let beside = shift + Complex64::new(-1e-3 * (1.0 + shift.norm()), 0.0);
+            match pencil.shifted_lu(beside) {
+                Ok(lu) => (lu, beside),
+                Err(_) => return Err(e),
+            }
+        }
+    };
     let b = pencil.b_complex.clone();
     let op = ShiftInvert { lu, b, n };
     let par = Par::Seq;
@@ -360,7 +372,7 @@ pub fn eigen_near(
             if vals[k].norm() == 0.0 {
                 continue;
             }
-            let value = shift + Complex64::new(1.0, 0.0) / vals[k];
+            let value = used + Complex64::new(1.0, 0.0) / vals[k];
             let vector: Vec<Complex64> = (0..n).map(|i| vecs[(i, k)]).collect();
             if pencil.relative_residual(value, &vector) > MAX_RELATIVE_RESIDUAL {
                 rejected += 1;
