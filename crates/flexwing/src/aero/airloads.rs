@@ -67,6 +67,34 @@ fn smooth_abs<T: Scalar>(delta: T) -> (T, T) {
 }
 
 impl AeroConstants {
+    /// The constants of an airfoil of the model (theory.md §5.1-5.2): semichord, the offsets d,
+    /// ac arm and suction point from the chord fractions, the Peters matrices of
+    /// `inflow_states` states (0: quasi-steady) and the flap increments if it has a flap.
+    pub fn of(af: &crate::model::Airfoil, inflow_states: usize) -> Self {
+        let b = 0.5 * af.chord;
+        let d = (af.reference_axis - 0.5) * af.chord;
+        Self {
+            semichord: b,
+            d,
+            ac_arm: (af.reference_axis - af.aerodynamic_centre) * af.chord,
+            lift_slope: af.lift_slope,
+            cl0: af.cl0,
+            cd0: af.cd0,
+            cm0: af.cm0,
+            suction: af.suction_efficiency,
+            suction_point: match af.suction_upwash {
+                crate::model::SuctionUpwash::MidChord => -d,
+                crate::model::SuctionUpwash::ThreeQuarterChord => 0.5 * b - d,
+            },
+            inflow: InflowMatrices::new(inflow_states),
+            flap: af.flap.as_ref().map(|f| FlapCoefficients {
+                cl_delta: f.cl_delta,
+                cm_delta: f.cm_delta,
+                cd_delta: f.cd_delta,
+            }),
+        }
+    }
+
     /// Number of inflow states.
     pub fn states(&self) -> usize {
         self.inflow.b.len()

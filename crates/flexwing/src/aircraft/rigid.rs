@@ -84,8 +84,7 @@ use num_complex::Complex64;
 use serde::Serialize;
 
 use crate::airloads::{section_loads, AeroConstants, FlapCoefficients};
-use crate::model::{ControlKind, Model, SuctionUpwash};
-use crate::peters::InflowMatrices;
+use crate::model::{ControlKind, Model};
 use crate::scalar::{mat3, vec3, Scalar};
 
 /// Why a rigid-aircraft computation failed.
@@ -509,29 +508,13 @@ fn strips(model: &Model, elevator: usize) -> Vec<Strip> {
             } else {
                 Role::Vertical
             };
-            let b = 0.5 * a.chord;
-            let d = (a.reference_axis - 0.5) * a.chord;
-            // As crate::system builds them (search "AeroConstants {" there).
-            let aero = AeroConstants {
-                semichord: b,
-                d,
-                ac_arm: (a.reference_axis - a.aerodynamic_centre) * a.chord,
-                lift_slope: a.lift_slope,
-                cl0: a.cl0,
-                cd0: a.cd0,
-                cm0: a.cm0,
-                suction: a.suction_efficiency,
-                suction_point: match a.suction_upwash {
-                    SuctionUpwash::MidChord => -d,
-                    SuctionUpwash::ThreeQuarterChord => 0.5 * b - d,
-                },
-                inflow: InflowMatrices::new(0),
-                flap: flap.map(|[cl_delta, cm_delta, cd_delta]| FlapCoefficients {
-                    cl_delta,
-                    cm_delta,
-                    cd_delta,
-                }),
-            };
+            // As crate::system builds them, with the elevator's flap only, quasi-steady.
+            let mut aero = AeroConstants::of(a, 0);
+            aero.flap = flap.map(|[cl_delta, cm_delta, cd_delta]| FlapCoefficients {
+                cl_delta,
+                cm_delta,
+                cd_delta,
+            });
             Some(Strip {
                 midpoint: el.midpoint,
                 aero,
@@ -3006,7 +2989,7 @@ mod tests {
         let mut quarter = model.clone();
         for el in &mut quarter.elements {
             if let Some(a) = el.aero.as_mut() {
-                a.suction_upwash = SuctionUpwash::ThreeQuarterChord;
+                a.suction_upwash = crate::model::SuctionUpwash::ThreeQuarterChord;
             }
         }
         let t34 = trim_of(&quarter, Airloads::QuasiSteady);

@@ -23,12 +23,12 @@ use nalgebra::{Matrix3, Vector3};
 use num_complex::Complex64;
 
 use crate::aero::airloads::AeroConstants;
-use crate::aero::peters::{InflowMatrices, MAX_INFLOW_STATES};
+use crate::aero::peters::MAX_INFLOW_STATES;
 use crate::aero::PetersAirloads;
 use crate::beam::element::{ElementConstants, LoadState};
 use crate::beam::{BeamElement, NodeConditions, NodeLoad};
 use crate::error::{ModelError, SolveError};
-use crate::model::{Model, SuctionUpwash, Support};
+use crate::model::{Model, Support};
 use crate::section::rigid_body_mass;
 use component::{DynComponent, JacobianSink, Rows, StateView};
 
@@ -345,31 +345,7 @@ impl System {
                             reason: "airfoil chord must be positive".into(),
                         });
                     }
-                    let b = 0.5 * af.chord;
-                    let d = (af.reference_axis - 0.5) * af.chord;
-                    Some(AeroConstants {
-                        semichord: b,
-                        d,
-                        ac_arm: (af.reference_axis - af.aerodynamic_centre) * af.chord,
-                        lift_slope: af.lift_slope,
-                        cl0: af.cl0,
-                        cd0: af.cd0,
-                        cm0: af.cm0,
-                        suction: af.suction_efficiency,
-                        suction_point: match af.suction_upwash {
-                            SuctionUpwash::MidChord => -d,
-                            SuctionUpwash::ThreeQuarterChord => 0.5 * b - d,
-                        },
-                        inflow: InflowMatrices::new(af.inflow_states),
-                        flap: af
-                            .flap
-                            .as_ref()
-                            .map(|f| crate::aero::airloads::FlapCoefficients {
-                                cl_delta: f.cl_delta,
-                                cm_delta: f.cm_delta,
-                                cd_delta: f.cd_delta,
-                            }),
-                    })
+                    Some(AeroConstants::of(af, af.inflow_states))
                 }
                 _ => None,
             };
@@ -878,28 +854,7 @@ impl System {
     /// Initial guess (scaled): undeformed, momenta of the rigid motion of frame a at the given
     /// flight condition (§6).
     pub fn initial_state_at(&self, inputs: &Inputs) -> Vec<f64> {
-        let mut x = vec![0.0; self.len()];
-        let load = LoadState::of(inputs);
-        for (e, k) in self.elements.iter().enumerate() {
-            let cba = k.c_ab.transpose();
-            let vb = cba * k.frame_velocity(&load);
-            let wb = cba * load.frame_angular_velocity;
-            // [P; H] = M [V; Omega]; M is the inverse of minv.
-            let mut minv6 = nalgebra::Matrix6::zeros();
-            minv6.fixed_view_mut::<3, 3>(0, 0).copy_from(&k.minv[0]);
-            minv6.fixed_view_mut::<3, 3>(0, 3).copy_from(&k.minv[1]);
-            minv6.fixed_view_mut::<3, 3>(3, 0).copy_from(&k.minv[2]);
-            minv6.fixed_view_mut::<3, 3>(3, 3).copy_from(&k.minv[3]);
-            let vw = nalgebra::Vector6::new(vb[0], vb[1], vb[2], wb[0], wb[1], wb[2]);
-            let ph = minv6
-                .try_inverse()
-                .map(|m| m * vw)
-                .unwrap_or_else(nalgebra::Vector6::zeros);
-            let p = self.layout.element(e).p();
-            x[p..p + 6].copy_from_slice(ph.as_slice());
-        }
-        self.set_control_values(&mut x, &inputs.controls);
-        x
+        self.rigid_motion_state(inputs, &Matrix3::identity(), &Vector3::zeros())
     }
 
     /// The state (scaled) of the undeformed structure turned rigidly by the active rotation
@@ -914,7 +869,7 @@ impl System {
         rotation: &Matrix3<f64>,
         pivot: &Vector3<f64>,
     ) -> Vec<f64> {
-        let mut x = self.initial_state_at(inputs);
+        let mut x = vec![0.0; self.len()];
         let cs = self.layout.column_scale().to_vec();
         let c = crate::rotation::from_rotation_vector(
             &nalgebra::Rotation3::from_matrix(rotation).scaled_axis(),
