@@ -69,8 +69,9 @@ pub struct FlightModesArgs {
     /// Speeds FROM:TO:STEP [m/s]: a root locus over speed.
     #[arg(long)]
     pub speeds: Option<String>,
-    /// Number of roots nearest the origin to compute and classify.
-    #[arg(long, default_value_t = 80)]
+    /// Number of roots nearest the origin to compute and classify (40 reach past the inflow-lag
+    /// clusters to the roll subsidence of the Patil aircraft).
+    #[arg(long, default_value_t = 40)]
     pub count: usize,
     /// List the aerodynamic lag roots too.
     #[arg(long)]
