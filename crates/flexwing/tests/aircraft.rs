@@ -281,3 +281,54 @@ fn a_trim_that_cannot_converge_says_so() {
     assert!(matches!(err, SolveError::TrimFailed { .. }), "{err}");
     assert!(err.to_string().contains("angle of attack"), "{err}");
 }
+
+/// The shipped aircraft with a rudder (a flap on the fin) as the lateral trim control and the
+/// payload `offset` m to starboard.
+fn asymmetric(offset: f64) -> Model {
+    let text = deck::PATIL_AIRCRAFT
+        .replace(
+            r#"controls = ["thrust", "elevator", "side_force"]"#,
+            r#"controls = ["thrust", "elevator", "rudder"]"#,
+        )
+        .replace(
+            "inertia = [200.0, 200.0, 200.0]",
+            &format!("offset = [{offset}, 0.0, 0.0]\ninertia = [200.0, 200.0, 200.0]"),
+        )
+        + "\n[controls.rudder]\nkind = \"flap\"\nmembers = [\"vtail\"]\ncl_delta = 2.5\ncm_delta = -0.35\ncd_delta = 0.15\n";
+    deck::read_str(&text, "asymmetric.toml", &[])
+        .unwrap()
+        .to_model()
+        .unwrap()
+}
+
+#[test]
+fn an_asymmetric_aircraft_trims_with_its_rudder_and_mirrors() {
+    // Payload 0.3 m to starboard: the lateral trim (side force, roll and yaw moments) is met by
+    // bank, sideslip and rudder. Mirroring the offset mirrors the trim: rudder, bank and yaw
+    // change sign, elevator and thrust do not (an exact symmetry of the equations).
+    let (_, right) = trimmed(&asymmetric(0.3));
+    let (_, left) = trimmed(&asymmetric(-0.3));
+    let model = asymmetric(0.3);
+    let rudder = model.control_by_name("rudder").unwrap();
+    let elevator = model.control_by_name("elevator").unwrap();
+    let thrust = model.control_by_name("thrust").unwrap();
+    assert!(
+        right.controls[rudder].abs() > 1e-3,
+        "the rudder works: {:?}",
+        right.controls
+    );
+    assert!((right.controls[rudder] + left.controls[rudder]).abs() < 1e-8);
+    for k in [elevator, thrust] {
+        assert!(
+            (right.controls[k] - left.controls[k]).abs() < 1e-8 * (1.0 + right.controls[k].abs())
+        );
+    }
+    assert!(
+        right.attitude[1].abs() > 1e-4,
+        "it banks: {:?}",
+        right.attitude
+    );
+    assert!((right.attitude[0] - left.attitude[0]).abs() < 1e-10);
+    assert!((right.attitude[1] + left.attitude[1]).abs() < 1e-10);
+    assert!((right.attitude[2] + left.attitude[2]).abs() < 1e-10);
+}
