@@ -290,6 +290,14 @@ pub fn load_with(
     edit(&mut deck);
     check_memory(&deck)?;
     let model = deck.to_model()?;
+    if model.is_free_flying() {
+        bail!(
+            "{}: the model flies free (no clamped support, a [trim] table): its steady state is \
+             a trim. Use `flexwing trim` or `flexwing flight-modes`, or clamp it for a wing \
+             analysis (e.g. --set supports.root=clamped --set trim.enabled=false)",
+            deck.file_name()
+        );
+    }
     let mut options = deck.system_options(aerodynamics);
     options.bending_correction &= !args.plain_element;
     let system = System::with_options(&model, &options)

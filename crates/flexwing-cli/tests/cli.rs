@@ -283,3 +283,28 @@ fn trim_and_flight_modes_of_the_built_in_aircraft() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("[trim]"));
 }
+
+#[test]
+fn the_wing_commands_send_a_free_aircraft_to_trim() {
+    // static, modes, flutter and simulate solve a supported structure; on the free aircraft each
+    // says so and names the commands that handle it, instead of failing on a singular Jacobian.
+    let dir = temp_dir("free-wing-commands");
+    let deck = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/patil-aircraft.toml"
+    );
+    for cmd in [
+        vec!["static", deck],
+        vec!["modes", deck],
+        vec!["flutter", deck, "--speeds", "20:22:1"],
+        vec!["simulate", deck, "--steps", "5"],
+    ] {
+        let out = flexwing(&cmd, &dir);
+        assert!(!out.status.success(), "{cmd:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("flies free") && err.contains("flexwing trim"),
+            "{cmd:?}: {err}"
+        );
+    }
+}
