@@ -169,6 +169,10 @@ pub struct SimulateArgs {
     /// allow.
     #[arg(long, default_value = "bdf2")]
     pub scheme: String,
+    /// For a free-flying aircraft: the flight mode to release along (phugoid, short_period,
+    /// dutch_roll, roll, spiral; default phugoid); the march starts from the trim.
+    #[arg(long)]
+    pub flight_mode: Option<String>,
 }
 
 #[derive(Args, Debug)]

@@ -39,6 +39,134 @@ pub const MAX_STEPS: usize = 10_000_000;
 /// k-th step), the CSV file keeps every step.
 const MAX_PLOT_POINTS: usize = 20_000;
 
+/// Where a march starts: the steady state (or trim) of its system, the released state, and
+/// words on the mode for the report.
+struct StartPoint {
+    system: flexwing::system::System,
+    inputs: flexwing::system::Inputs,
+    x0: Vec<f64>,
+    start: Vec<f64>,
+    title_mode: String,
+    json_mode: serde_json::Value,
+    title_model: String,
+    newton: flexwing::newton::NewtonParams,
+}
+
+/// True if the deck (with its overrides) is a free-flying aircraft.
+fn is_free_aircraft(args: &crate::DeckArgs) -> Result<bool> {
+    let deck = match &args.deck {
+        Some(p) => flexwing::deck::read_file(p, &args.overrides)?,
+        None => return Ok(false),
+    };
+    Ok(deck.to_model()?.is_free_flying())
+}
+
+/// The cantilever path: steady state, the aeroelastic mode `--mode`.
+fn wing_start(args: &SimulateArgs) -> Result<StartPoint> {
+    if args.flight_mode.is_some() {
+        bail!("--flight-mode: only for a free-flying aircraft (a deck with [trim] and no support); a supported structure is released along --mode");
+    }
+    let l = load_with(&args.deck, true, |d| {
+        if let Some(a) = args.alpha {
+            d.set_root_aoa_deg(a);
+        }
+        if let Some(u) = args.speed {
+            d.set_flight_speed(u);
+        }
+    })?;
+    l.deck.require_airspeed()?;
+    check_amplitude(args, &l.model)?;
+    let x0 = solve_static(&l)?.x;
+    let ms =
+        modes::modes(&l.system, &x0, args.mode).context("modes about the steady state failed")?;
+    let mode = ms
+        .get(args.mode - 1)
+        .with_context(|| format!("--mode {}: only {} modes found", args.mode, ms.len()))?;
+    let start = release_along(&l.system, &x0, &mode.vector, args.amplitude)?;
+    Ok(StartPoint {
+        inputs: l.system.operating_point().clone(),
+        title_mode: format!(
+            "mode {} ({:.2} rad/s, Re s = {:.3} 1/s)",
+            args.mode, mode.frequency, mode.eigenvalue.re
+        ),
+        json_mode: json!({"number": args.mode, "eigenvalue": [mode.eigenvalue.re, mode.eigenvalue.im], "kind": mode.kind.name()}),
+        title_model: l.model.title.clone(),
+        newton: l.deck.steady_params().newton,
+        system: l.system,
+        x0,
+        start,
+    })
+}
+
+/// The free-flight path: trim, the free-free dynamics, the flight mode `--flight-mode`.
+fn free_flight_start(args: &SimulateArgs) -> Result<StartPoint> {
+    if args.alpha.is_some() {
+        bail!(
+            "--alpha: a free-flying aircraft finds its angle of attack by the trim; give --speed"
+        );
+    }
+    let l = crate::aircraft_cmd::load_aircraft(&args.deck)?;
+    check_amplitude(args, &l.model)?;
+    let mut inputs = l.flight.trim_system.operating_point().clone();
+    if let Some(u) = args.speed {
+        inputs = inputs.at_speed(u);
+    }
+    let params = l.deck.steady_params();
+    let trim = l
+        .flight
+        .trim(&inputs, &params, None)
+        .with_context(|| format!("{}: the trim failed", l.deck.file_name()))?;
+    let modes = l.flight.flight_modes(&trim, 40)?;
+    let wanted = args.flight_mode.as_deref().unwrap_or("phugoid");
+    let mode = modes
+        .iter()
+        .find(|m| m.name.name() == wanted)
+        .with_context(|| {
+            let mut names: Vec<&str> = modes.iter().map(|m| m.name.name()).collect();
+            names.dedup();
+            format!(
+                "--flight-mode {wanted}: no such root among the 40 nearest the origin (found: {})",
+                names.join(", ")
+            )
+        })?;
+    let start = release_along(
+        &l.flight.dynamics,
+        &trim.steady.x,
+        &mode.vector,
+        args.amplitude,
+    )?;
+    Ok(StartPoint {
+        inputs: trim.inputs.clone(),
+        title_mode: format!(
+            "the {wanted} ({:.3} rad/s, damping {:.3}) from the {} m/s trim",
+            mode.frequency_rad_s,
+            mode.damping_ratio,
+            num(trim.inputs.flight.speed())
+        ),
+        json_mode: json!({"flight_mode": wanted, "eigenvalue": [mode.eigenvalue.re, mode.eigenvalue.im]}),
+        title_model: l.model.title.clone(),
+        newton: params.newton,
+        system: l.flight.dynamics.clone(),
+        x0: trim.steady.x.clone(),
+        start,
+    })
+}
+
+/// The release is a perturbation of the steady state: its largest element-centre displacement
+/// cannot exceed the length of the structure.
+fn check_amplitude(args: &SimulateArgs, model: &flexwing::model::Model) -> Result<()> {
+    let structure_length: f64 = model.elements.iter().map(|e| e.length).sum();
+    if args.amplitude > structure_length {
+        bail!(
+            "--amplitude: {} m is more than the length of the whole structure ({} m); the \
+             release is a perturbation along a mode: give a fraction of the span, e.g. 0.01",
+            num(args.amplitude),
+            num(structure_length)
+        );
+    }
+    Ok(())
+}
+
 /// Checks of the command line before any work.
 pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
     parse_scheme(&args.scheme)?;
@@ -88,52 +216,40 @@ pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
 pub fn run(args: &SimulateArgs) -> Result<()> {
     check_arguments(args)?;
     let scheme = parse_scheme(&args.scheme)?;
-    let l = load_with(&args.deck, true, |d| {
-        if let Some(a) = args.alpha {
-            d.set_root_aoa_deg(a);
-        }
-        if let Some(u) = args.speed {
-            d.set_flight_speed(u);
-        }
-    })?;
-    l.deck.require_airspeed()?;
-    // The release is a perturbation of the steady state: its largest element-centre
-    // displacement cannot exceed the length of the structure.
-    let structure_length: f64 = l.model.elements.iter().map(|e| e.length).sum();
-    if args.amplitude > structure_length {
-        bail!(
-            "--amplitude: {} m is more than the length of the whole structure ({} m); the \
-             release is a perturbation along a mode: give a fraction of the span, e.g. 0.01",
-            num(args.amplitude),
-            num(structure_length)
-        );
-    }
-    let x0 = solve_static(&l)?.x;
-    let ms =
-        modes::modes(&l.system, &x0, args.mode).context("modes about the steady state failed")?;
-    let mode = ms
-        .get(args.mode - 1)
-        .with_context(|| format!("--mode {}: only {} modes found", args.mode, ms.len()))?;
-    let start = release_along(&l.system, &x0, &mode.vector, args.amplitude)?;
+    let start_point = if is_free_aircraft(&args.deck)? {
+        free_flight_start(args)?
+    } else {
+        wing_start(args)?
+    };
+    let StartPoint {
+        system,
+        inputs,
+        x0,
+        start,
+        title_mode,
+        json_mode,
+        title_model,
+        newton,
+    } = start_point;
     // Watch the element centre the release moves most.
     let dx: Vec<f64> = start.iter().zip(&x0).map(|(a, b)| a - b).collect();
-    let watch = (0..l.system.n_elements())
+    let watch = (0..system.n_elements())
         .max_by(|&a, &b| {
-            let ua = l.system.element_state(&dx, a).u.norm();
-            let ub = l.system.element_state(&dx, b).u.norm();
+            let ua = system.element_state(&dx, a).u.norm();
+            let ub = system.element_state(&dx, b).u.norm();
             ua.total_cmp(&ub)
         })
         .unwrap_or(0);
     let params = TransientParams {
         dt: args.dt,
         steps: args.steps,
-        newton: l.deck.steady_params().newton,
+        newton,
         scheme,
     };
-    let march = Transient::new(&l.system)?;
+    let march = Transient::at(&system, &inputs)?;
     // The growth a free motion about the steady state may have: anything faster is numerical
     // and stops the march (transient::run_checked).
-    let rate = largest_growth_rate(&l.system, l.system.operating_point(), &x0, args.mode.max(6))
+    let rate = largest_growth_rate(&system, &inputs, &x0, args.mode.max(6))
         .context("the roots about the steady state (for the spurious-growth check) failed")?;
     let bar = if args.deck.json {
         ProgressBar::with_draw_target(Some(args.steps as u64), ProgressDrawTarget::hidden())
@@ -155,9 +271,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let mut plotted: Vec<[f64; 3]> = Vec::new();
     let mut peaks: Vec<f64> = Vec::new();
     let mut write_error: Option<anyhow::Error> = None;
-    let e0 = l.system.element_state(&x0, watch);
+    let e0 = system.element_state(&x0, watch);
     let report = march.run_checked(&start, &x0, rate, &params, &mut |t, x| {
-        let e = l.system.element_state(x, watch);
+        let e = system.element_state(x, watch);
         let du = e.u - e0.u;
         let dth = e.theta - e0.theta;
         let row = [t, du[0], du[1], du[2], dth[0], dth[1], dth[2]];
@@ -189,10 +305,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         plotted.iter().map(|r| (r[0], r[2])).collect(),
         Style::Line,
     ));
-    let title = format!(
-        "{}: release along mode {} ({:.2} rad/s, Re s = {:.3} 1/s), element {}",
-        l.model.title, args.mode, mode.frequency, mode.eigenvalue.re, watch
-    );
+    let title = format!("{title_model}: release along {title_mode}, element {watch}");
     plot::draw_stacked_png_svg(&dir, "history", &title, &[u3, th])?;
     // The history is complete up to the last step done, also when a step failed.
     table::commit_outputs()?;
@@ -208,7 +321,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         emit(&format!(
             "{}\n",
             serde_json::to_string_pretty(&json!({
-                "mode": {"number": args.mode, "eigenvalue": [mode.eigenvalue.re, mode.eigenvalue.im], "kind": mode.kind.name()},
+                "mode": json_mode,
                 "watched_element": watch,
                 "dt": args.dt,
                 "steps_done": report.steps,

@@ -286,8 +286,8 @@ fn trim_and_flight_modes_of_the_built_in_aircraft() {
 
 #[test]
 fn the_wing_commands_send_a_free_aircraft_to_trim() {
-    // static, modes, flutter and simulate solve a supported structure; on the free aircraft each
-    // says so and names the commands that handle it, instead of failing on a singular Jacobian.
+    // static, modes and flutter solve a supported structure; on the free aircraft each says so
+    // and names the commands that handle it, instead of failing on a singular Jacobian.
     let dir = temp_dir("free-wing-commands");
     let deck = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -297,7 +297,6 @@ fn the_wing_commands_send_a_free_aircraft_to_trim() {
         vec!["static", deck],
         vec!["modes", deck],
         vec!["flutter", deck, "--speeds", "20:22:1"],
-        vec!["simulate", deck, "--steps", "5"],
     ] {
         let out = flexwing(&cmd, &dir);
         assert!(!out.status.success(), "{cmd:?}");
@@ -307,4 +306,43 @@ fn the_wing_commands_send_a_free_aircraft_to_trim() {
             "{cmd:?}: {err}"
         );
     }
+}
+
+#[test]
+fn simulate_marches_the_free_aircraft_from_its_trim() {
+    // Released along the phugoid of the trimmed stiff aircraft (|s| = 0.2988 rad/s, theory of the
+    // free-flight tests in flexwing's tests/aircraft_time.rs), a few steps; --flight-mode on a
+    // supported wing is refused.
+    let dir = temp_dir("free-simulate");
+    let deck = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/patil-aircraft.toml"
+    );
+    let out = flexwing_json(
+        &[
+            "simulate",
+            deck,
+            "--set",
+            "structure.stiffness_factor=1e4",
+            "--dt",
+            "0.05",
+            "--steps",
+            "10",
+            "--amplitude",
+            "0.1",
+            "--json",
+        ],
+        &dir,
+    );
+    assert_eq!(out["mode"]["flight_mode"], "phugoid", "{out}");
+    let im = out["mode"]["eigenvalue"][1].as_f64().unwrap();
+    assert!((im - 0.2975).abs() < 1e-3, "{out}");
+    assert_eq!(out["steps_done"], 10);
+    assert!(out["failure"].is_null());
+    let bad = flexwing(
+        &["simulate", "--flight-mode", "phugoid", "--steps", "2"],
+        &dir,
+    );
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("only for a free-flying aircraft"));
 }
