@@ -396,12 +396,10 @@ pub(super) fn fig13(dir: &Path, report: &mut String) -> Result<serde_json::Value
         ],
         &rows,
     )?;
-    plot::draw_stacked_png_svg(
-        dir,
-        "fig13_flight_roots",
-        "Fig. 13: flight-dynamics roots",
-        &[chart, zoom],
-    )?;
+    // Two images: the stacked layout shares one x range between its panels.
+    zoom.title = "Fig. 13, magnified: the roots near the origin".into();
+    plot::draw_png_svg(dir, "fig13_flight_roots", &chart)?;
+    plot::draw_png_svg(dir, "fig13_flight_roots_origin", &zoom)?;
     writeln!(
         report,
         "## Fig. 13: flight-dynamics roots of the rigid, stiffened and flexible aircraft\n\n\
@@ -609,14 +607,10 @@ pub(super) fn fig14(dir: &Path, report: &mut String) -> Result<serde_json::Value
         .colored(2),
     );
     let mut zoom = chart.clone();
-    zoom.title = "near the imaginary axis".into();
+    zoom.title = "Fig. 14, magnified: near the imaginary axis".into();
     zoom.x_range = Some((-1.5, 0.5));
-    plot::draw_stacked_png_svg(
-        dir,
-        "fig14_aeroelastic_roots",
-        "Fig. 14: aeroelastic roots",
-        &[chart, zoom],
-    )?;
+    plot::draw_png_svg(dir, "fig14_aeroelastic_roots", &chart)?;
+    plot::draw_png_svg(dir, "fig14_aeroelastic_roots_near_axis", &zoom)?;
     // First crossing of the least-damped elastic root, bracketed on the grid and bisected to
     // 0.01 m/s (a trim and an eigen solve per step), following the root nearest in frequency.
     let least_at = |u: f64, near: f64| -> Option<(f64, f64)> {
