@@ -7,7 +7,7 @@ use flexwing::model::Model;
 use flexwing::system::Inputs;
 use serde_json::json;
 
-use crate::commands::{check_memory, emit, num, out_dir};
+use crate::commands::{check_memory, emit, num, out_dir, read_deck};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::{DeckArgs, FlightModesArgs, TrimArgs};
@@ -19,16 +19,14 @@ pub struct LoadedAircraft {
     pub flight: FreeFlight,
 }
 
-/// Read the deck (default: the built-in Patil aircraft), check it flies free, build both systems.
+/// Read the deck (default: the built-in Patil aircraft) and load it ([`aircraft_from`]).
 pub fn load_aircraft(args: &DeckArgs) -> Result<LoadedAircraft> {
-    let deck = match &args.deck {
-        Some(p) => deck::read_file(p, &args.overrides)?,
-        None => deck::read_str(
-            deck::PATIL_AIRCRAFT,
-            deck::PATIL_AIRCRAFT_NAME,
-            &args.overrides,
-        )?,
-    };
+    let builtin = (deck::PATIL_AIRCRAFT, deck::PATIL_AIRCRAFT_NAME);
+    aircraft_from(read_deck(args, builtin)?, args)
+}
+
+/// Check the memory, build the model, check it flies free, build both systems.
+pub fn aircraft_from(deck: Deck, args: &DeckArgs) -> Result<LoadedAircraft> {
     check_memory(&deck)?;
     let model = deck.to_model()?;
     if model.trim.is_none() {
@@ -49,13 +47,10 @@ pub fn load_aircraft(args: &DeckArgs) -> Result<LoadedAircraft> {
     })
 }
 
+/// The speeds of `--speeds FROM:TO:STEP`, or the deck's flight speed.
 fn speeds_of(spec: &Option<String>, base: &Inputs) -> Result<Vec<f64>> {
     match spec {
-        Some(s) => {
-            let (from, to, step) = crate::commands::check_sweep(s)?;
-            let n = ((to - from) / step + 1e-9).floor() as usize;
-            Ok((0..=n).map(|i| from + step * i as f64).collect())
-        }
+        Some(s) => crate::flutter_cmd::parse_speeds(s),
         None => Ok(vec![base.flight.speed()]),
     }
 }
@@ -178,14 +173,11 @@ pub fn write_trim_files(dir: &std::path::Path, sweep: &TrimSweep) -> Result<()> 
 /// stability derivatives and 4x4 longitudinal model, and the rigid-body model with the same
 /// section loads and the apparent mass. None if the model has no "elevator" and "thrust".
 fn rigid_reference(model: &Model, speed: f64) -> Option<serde_json::Value> {
-    use flexwing::aircraft::rigid::{self, Airloads, ConsistentOptions, LongitudinalOptions};
-    let setup = rigid::TrimSetup::by_name(model, "elevator", "thrust").ok()?;
+    use flexwing::aircraft::rigid;
     let mut flight = rigid::SteadyFlight::from_model(model);
     flight.speed = speed;
-    let strip = rigid::rigid_trim(model, &flight, &setup).ok()?;
-    let lon = rigid::longitudinal(model, &strip, &LongitudinalOptions::default()).ok()?;
-    let qs = rigid::rigid_trim_with(model, &flight, &setup, Airloads::QuasiSteady).ok()?;
-    let con = rigid::consistent_longitudinal(model, &qs, &ConsistentOptions::default()).ok()?;
+    let check = rigid::classical_check(model, &flight, "elevator", "thrust").ok()?;
+    let (strip, lon, con) = (&check.strip_trim, &check.longitudinal, &check.consistent);
     let pair = |w: f64, z: f64| json!({"frequency_rad_s": w, "damping_ratio": z});
     Some(json!({
         "trim": {"alpha_deg": strip.alpha.to_degrees(), "elevator_deg": strip.elevator.to_degrees(), "thrust_n": strip.thrust},

@@ -275,19 +275,34 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
     })
 }
 
+/// Read the deck given on the command line, or the built-in deck `builtin` (its text and file
+/// name), with the `--set` overrides.
+pub fn read_deck(args: &DeckArgs, builtin: (&str, &str)) -> Result<Deck> {
+    Ok(match &args.deck {
+        Some(p) => deck::read_file(p, &args.overrides)?,
+        None => deck::read_str(builtin.0, builtin.1, &args.overrides)?,
+    })
+}
+
+/// The built-in wing, the default deck of the wing commands.
+pub const BUILTIN_WING: (&str, &str) = (deck::PATIL_WING, deck::PATIL_WING_NAME);
+
 /// Read the deck (or the built-in wing), apply the `--set` overrides and then the typed edits
-/// of `edit` (e.g. the value of `--alpha`), check the memory the run would need, build the
-/// model (checking the deck, once) and the system.
+/// of `edit` (e.g. the value of `--alpha`), and load it ([`load_deck`]).
 pub fn load_with(
     args: &DeckArgs,
     aerodynamics: bool,
     edit: impl FnOnce(&mut Deck),
 ) -> Result<Loaded> {
-    let mut deck = match &args.deck {
-        Some(p) => deck::read_file(p, &args.overrides)?,
-        None => deck::read_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &args.overrides)?,
-    };
+    let mut deck = read_deck(args, BUILTIN_WING)?;
     edit(&mut deck);
+    load_deck(deck, args, aerodynamics)
+}
+
+/// Check the memory the run would need, build the model (checking the deck, once) and the
+/// system of a supported structure (a free-flying model is refused with a pointer to the
+/// commands that trim it).
+pub fn load_deck(deck: Deck, args: &DeckArgs, aerodynamics: bool) -> Result<Loaded> {
     check_memory(&deck)?;
     let model = deck.to_model()?;
     if model.is_free_flying() {

@@ -6,7 +6,9 @@ use flexwing::transient::{largest_growth_rate, release_along, Scheme, Transient,
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
-use crate::commands::{check_mode_count, emit, load_with, num, out_dir, solve_static};
+use crate::commands::{
+    check_mode_count, emit, load_deck, num, out_dir, read_deck, solve_static, BUILTIN_WING,
+};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::SimulateArgs;
@@ -52,28 +54,18 @@ struct StartPoint {
     newton: flexwing::newton::NewtonParams,
 }
 
-/// True if the deck (with its overrides) is a free-flying aircraft.
-fn is_free_aircraft(args: &crate::DeckArgs) -> Result<bool> {
-    let deck = match &args.deck {
-        Some(p) => flexwing::deck::read_file(p, &args.overrides)?,
-        None => return Ok(false),
-    };
-    Ok(deck.to_model()?.is_free_flying())
-}
-
 /// The cantilever path: steady state, the aeroelastic mode `--mode`.
-fn wing_start(args: &SimulateArgs) -> Result<StartPoint> {
+fn wing_start(args: &SimulateArgs, mut deck: flexwing::deck::Deck) -> Result<StartPoint> {
     if args.flight_mode.is_some() {
         bail!("--flight-mode: only for a free-flying aircraft (a deck with [trim] and no support); a supported structure is released along --mode");
     }
-    let l = load_with(&args.deck, true, |d| {
-        if let Some(a) = args.alpha {
-            d.set_root_aoa_deg(a);
-        }
-        if let Some(u) = args.speed {
-            d.set_flight_speed(u);
-        }
-    })?;
+    if let Some(a) = args.alpha {
+        deck.set_root_aoa_deg(a);
+    }
+    if let Some(u) = args.speed {
+        deck.set_flight_speed(u);
+    }
+    let l = load_deck(deck, &args.deck, true)?;
     l.deck.require_airspeed()?;
     check_amplitude(args, &l.model)?;
     let x0 = solve_static(&l)?.x;
@@ -99,13 +91,13 @@ fn wing_start(args: &SimulateArgs) -> Result<StartPoint> {
 }
 
 /// The free-flight path: trim, the free-free dynamics, the flight mode `--flight-mode`.
-fn free_flight_start(args: &SimulateArgs) -> Result<StartPoint> {
+fn free_flight_start(args: &SimulateArgs, deck: flexwing::deck::Deck) -> Result<StartPoint> {
     if args.alpha.is_some() {
         bail!(
             "--alpha: a free-flying aircraft finds its angle of attack by the trim; give --speed"
         );
     }
-    let l = crate::aircraft_cmd::load_aircraft(&args.deck)?;
+    let l = crate::aircraft_cmd::aircraft_from(deck, &args.deck)?;
     check_amplitude(args, &l.model)?;
     let mut inputs = l.flight.trim_system.operating_point().clone();
     if let Some(u) = args.speed {
@@ -216,10 +208,13 @@ pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
 pub fn run(args: &SimulateArgs) -> Result<()> {
     check_arguments(args)?;
     let scheme = parse_scheme(&args.scheme)?;
-    let start_point = if is_free_aircraft(&args.deck)? {
-        free_flight_start(args)?
+    // One read of the deck; an enabled [trim] makes it a free-flying aircraft (with a clamped
+    // support that is a deck error, which the aircraft path reports).
+    let deck = read_deck(&args.deck, BUILTIN_WING)?;
+    let start_point = if deck.trim().is_some_and(|t| t.enabled) {
+        free_flight_start(args, deck)?
     } else {
-        wing_start(args)?
+        wing_start(args, deck)?
     };
     let StartPoint {
         system,

@@ -8,13 +8,7 @@ use flexwing::prelude::*;
 use flexwing::trim::TrimSolution;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-fn aircraft(overrides: &[&str]) -> Model {
-    let sets: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    deck::read_str(deck::PATIL_AIRCRAFT, deck::PATIL_AIRCRAFT_NAME, &sets)
-        .unwrap()
-        .to_model()
-        .unwrap()
-}
+use common::aircraft;
 
 fn trimmed(model: &Model) -> (FreeFlight, TrimSolution) {
     let ff = FreeFlight::new(model, &SystemOptions::default()).unwrap();

@@ -13,6 +13,9 @@
 //! y_{n+1} = a y_n + b y_{n−1} + d, exact for one damped sinusoid plus a constant) so that the
 //! eigenvalue is never used as a start. σ is compared with Re s, ω (period 2π/ω) with Im s.
 
+mod common;
+
+use common::aircraft;
 use flexwing::flight::{first_of, FlightMode, FlightModeKind, FreeFlight};
 use flexwing::prelude::*;
 use flexwing::rotation::{c_matrix, rotation_vector, CHART_SWITCH};
@@ -20,14 +23,6 @@ use flexwing::transient::release_along;
 use flexwing::trim::TrimSolution;
 use nalgebra::{Matrix3, Matrix5, Matrix6, Rotation3, Vector3, Vector5, Vector6};
 use num_complex::Complex64;
-
-fn aircraft(overrides: &[&str]) -> Model {
-    let sets: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-    deck::read_str(deck::PATIL_AIRCRAFT, deck::PATIL_AIRCRAFT_NAME, &sets)
-        .unwrap()
-        .to_model()
-        .unwrap()
-}
 
 /// The nearly rigid aircraft (every stiffness x1e4, theory.md §10.2 step (i); the deck's own
 /// variant) trimmed at the deck's 25 m/s, level, 20 km, with its classified flight roots.

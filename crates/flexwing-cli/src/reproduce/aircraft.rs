@@ -4,7 +4,7 @@
 
 use super::*;
 use crate::commands::num;
-use flexwing::aircraft::rigid::{self, LongitudinalOptions, SteadyFlight, TrimSetup};
+use flexwing::aircraft::rigid::{self, LongitudinalOptions, SteadyFlight};
 use flexwing::flight::{first_of, FlightMode, FlightModeKind, FreeFlight, TrimSweep};
 use flexwing::static_solve::SteadyParams;
 
@@ -83,12 +83,17 @@ pub(super) fn table4(dir: &Path, report: &mut String) -> Result<serde_json::Valu
         let sp = pair(&modes, FlightModeKind::ShortPeriod)?;
         cases.push((label.to_string(), [ph[0], ph[1], sp[0], sp[1]]));
     }
-    // The classical 4x4 (theory.md §10.2) from the strip-theory trim of the same aircraft.
+    // The classical 4x4 (theory.md §10.2) from the strip-theory trim of the same aircraft, and
+    // the rigid-body model with the same section loads and the apparent mass, from its own
+    // quasi-steady trim (flexwing::aircraft::rigid::classical_check).
     let a = aircraft(RIGID, true)?;
-    let setup = TrimSetup::by_name(&a.model, "elevator", "thrust")?;
-    let flight = SteadyFlight::from_model(&a.model);
-    let rt = rigid::rigid_trim(&a.model, &flight, &setup)?;
-    let lon = rigid::longitudinal(&a.model, &rt, &LongitudinalOptions::default())?;
+    let check = rigid::classical_check(
+        &a.model,
+        &SteadyFlight::from_model(&a.model),
+        "elevator",
+        "thrust",
+    )?;
+    let (rt, lon, cl) = (&check.strip_trim, &check.longitudinal, &check.consistent);
     let four = [
         lon.phugoid.omega_n,
         lon.phugoid.zeta,
@@ -96,10 +101,6 @@ pub(super) fn table4(dir: &Path, report: &mut String) -> Result<serde_json::Valu
         lon.short_period.zeta,
     ];
     cases.push(("4x4 rigid-aircraft model (theory §10.2)".into(), four));
-    // The rigid-body model with the same section loads and the apparent mass
-    // (flexwing::aircraft::rigid::consistent_longitudinal), from its own quasi-steady trim.
-    let qt = rigid::rigid_trim_with(&a.model, &flight, &setup, rigid::Airloads::QuasiSteady)?;
-    let cl = rigid::consistent_longitudinal(&a.model, &qt, &rigid::ConsistentOptions::default())?;
     let consistent = [
         cl.phugoid.omega_n,
         cl.phugoid.zeta,
@@ -135,8 +136,8 @@ pub(super) fn table4(dir: &Path, report: &mut String) -> Result<serde_json::Valu
     let diff4: Vec<String> = (0..4).map(|k| pct(qs[k], four[k])).collect();
     // Sensitivities of the 4x4 to the data the paper omits (theory.md §10.2).
     let with_iyy = |iyy: f64| -> Result<f64> {
-        let o = LongitudinalOptions::with_pitch_inertia(&rt, iyy);
-        Ok(rigid::longitudinal(&a.model, &rt, &o)?.short_period.omega_n)
+        let o = LongitudinalOptions::with_pitch_inertia(rt, iyy);
+        Ok(rigid::longitudinal(&a.model, rt, &o)?.short_period.omega_n)
     };
     let iyy = lon.pitch_inertia;
     let dw_diyy = (with_iyy(iyy + 1.0)? - with_iyy(iyy - 1.0)?) / 2.0;
@@ -416,27 +417,28 @@ pub(super) fn fig13(dir: &Path, report: &mut String) -> Result<serde_json::Value
     Ok(json!({"rows": rows.len()}))
 }
 
+/// The built-in wing with gravity at root angle `alpha` [deg], every stiffness times
+/// `stiffness`: model, system with airloads, and the nonlinear studies' steady settings with the
+/// stability check off (these studies look at the roots themselves).
+fn gravity_wing(
+    alpha: f64,
+    stiffness: f64,
+) -> Result<(Model, flexwing::system::System, SteadyParams)> {
+    let mut d = gravity_wing_deck(alpha)?;
+    d.set_stiffness_factor(stiffness);
+    let model = d.to_model()?;
+    let system = flexwing::system::System::with_options(&model, &d.system_options(true))?;
+    let mut params = nonlinear_steady(&d);
+    params.check_stability = false;
+    Ok((model, system, params))
+}
+
 /// Fig. 12: total vertical lift over rigid lift against speed, the wing at a root angle of 5°
 /// (with gravity), nonlinear and linear structure.
 pub(super) fn fig12(dir: &Path, report: &mut String) -> Result<serde_json::Value> {
     let alpha = 5.0;
-    let wing_at = |stiffness: f64| -> Result<(Model, flexwing::system::System, SteadyParams)> {
-        let mut d = deck::read_str(
-            deck::PATIL_WING,
-            deck::PATIL_WING_NAME,
-            &[format!("structure.stiffness_factor={stiffness}")],
-        )?;
-        d.set_root_aoa_deg(alpha);
-        d.set_gravity(true);
-        let m = d.to_model()?;
-        let s = flexwing::system::System::with_options(&m, &d.system_options(true))?;
-        let mut p = d.steady_params();
-        p.load_steps = p.load_steps.max(10);
-        p.check_stability = false;
-        Ok((m, s, p))
-    };
-    let (model, flexible, params) = wing_at(1.0)?;
-    let (_, rigid_wing, _) = wing_at(RIGID)?;
+    let (model, flexible, params) = gravity_wing(alpha, 1.0)?;
+    let (_, rigid_wing, _) = gravity_wing(alpha, RIGID)?;
     let root = model.node_by_name("root").context("root")?;
     // Vertical airload = −(vertical root reaction) − (vertical weight): the wing's equilibrium.
     let weight3 = flexible.total_mass() * model.gravity[2];
@@ -552,15 +554,8 @@ pub(super) fn fig14(dir: &Path, report: &mut String) -> Result<serde_json::Value
             least.push((p.speed_m_s, m.eigenvalue.re, m.eigenvalue.im));
         }
         // The cantilever wing at the trim angle, nonlinear and linear.
-        let mut d = deck::read_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &[])?;
-        d.set_root_aoa_deg(p.root_aoa_deg);
-        d.set_gravity(true);
-        let m = d.to_model()?;
-        let sys = flexwing::system::System::with_options(&m, &d.system_options(true))?;
+        let (_, sys, params) = gravity_wing(p.root_aoa_deg, 1.0)?;
         let inputs = sys.operating_point().at_speed(p.speed_m_s);
-        let mut params = d.steady_params();
-        params.load_steps = params.load_steps.max(10);
-        params.check_stability = false;
         let x_lin = sys.initial_state_at(&inputs);
         if let Ok(ms) = flexwing::modes::modes_at(&sys, &inputs, &x_lin, 5) {
             for md in ms {

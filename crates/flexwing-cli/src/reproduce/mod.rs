@@ -129,17 +129,30 @@ fn speeds(from: f64, to: f64, step: f64) -> Vec<f64> {
     (0..=n).map(|i| from + step * i as f64).collect()
 }
 
+/// The built-in wing with gravity at a root angle of attack `alpha` [deg].
+fn gravity_wing_deck(alpha: f64) -> Result<deck::Deck> {
+    let mut d = builtin_wing()?;
+    d.set_root_aoa_deg(alpha);
+    d.set_gravity(true);
+    Ok(d)
+}
+
+/// The deck's steady-state settings with at least 10 load steps, as the nonlinear studies
+/// solve their first steady state.
+fn nonlinear_steady(d: &deck::Deck) -> flexwing::static_solve::SteadyParams {
+    let mut steady = d.steady_params();
+    steady.load_steps = steady.load_steps.max(10);
+    steady
+}
+
 /// The built-in wing at root angle of attack `alpha` [deg] with gravity, and a nonlinear
 /// stability sweep over `speeds` tracking 5 modes (10 load steps for the first steady state).
 fn nonlinear_case(
     alpha: f64,
     speeds: Vec<f64>,
 ) -> Result<(flexwing::Model, flutter::StabilityParams)> {
-    let mut d = builtin_wing()?;
-    d.set_root_aoa_deg(alpha);
-    d.set_gravity(true);
-    let mut steady = d.steady_params();
-    steady.load_steps = steady.load_steps.max(10);
+    let d = gravity_wing_deck(alpha)?;
+    let steady = nonlinear_steady(&d);
     let params = flutter::StabilityParams {
         speeds,
         modes: 5,

@@ -35,8 +35,7 @@ fn tip_load_case(
         follower: false,
     });
     edit(&mut d);
-    let mut steady = d.steady_params();
-    steady.load_steps = steady.load_steps.max(10);
+    let steady = nonlinear_steady(&d);
     let params = flutter::StabilityParams {
         speeds: speeds(10.0, 40.0, 0.5),
         modes: 5,

@@ -1730,6 +1730,43 @@ pub fn consistent_longitudinal(
     })
 }
 
+/// The classical checks of a free-flying model at one flight condition, from its own rigid
+/// trims (theory.md §10.2): the strip-theory trim with its derivatives and 4x4, and the
+/// quasi-steady trim with the rigid-body model of the same section loads and apparent mass.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClassicalCheck {
+    /// The strip-theory trim ([`rigid_trim`]).
+    pub strip_trim: RigidTrim,
+    /// Its derivatives and 4x4 longitudinal model ([`longitudinal`], default options).
+    pub longitudinal: Longitudinal,
+    /// The trim with the full solver's quasi-steady section loads ([`Airloads::QuasiSteady`]).
+    pub quasi_steady_trim: RigidTrim,
+    /// The rigid-body model of those loads ([`consistent_longitudinal`], default options).
+    pub consistent: ConsistentLongitudinal,
+}
+
+/// [`ClassicalCheck`] of `model` at `flight`, trimmed with the controls named `elevator` and
+/// `thrust`.
+pub fn classical_check(
+    model: &Model,
+    flight: &SteadyFlight,
+    elevator: &str,
+    thrust: &str,
+) -> Result<ClassicalCheck, RigidError> {
+    let setup = TrimSetup::by_name(model, elevator, thrust)?;
+    let strip_trim = rigid_trim(model, flight, &setup)?;
+    let longitudinal = longitudinal(model, &strip_trim, &LongitudinalOptions::default())?;
+    let quasi_steady_trim = rigid_trim_with(model, flight, &setup, Airloads::QuasiSteady)?;
+    let consistent =
+        consistent_longitudinal(model, &quasi_steady_trim, &ConsistentOptions::default())?;
+    Ok(ClassicalCheck {
+        strip_trim,
+        longitudinal,
+        quasi_steady_trim,
+        consistent,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

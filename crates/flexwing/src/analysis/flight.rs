@@ -92,6 +92,9 @@ pub const NEUTRAL_ROOT: f64 = 1e-5;
 /// Rigid share above which a root is a flight-dynamics root.
 pub const RIGID_SHARE: f64 = 0.5;
 
+/// Structure share ([`structure_share`]) below which a stable root is an aerodynamic lag.
+pub const MIN_STRUCTURE_SHARE: f64 = 0.01;
+
 /// Smallest rigid share of a short period that couples with wing bending.
 pub const COUPLED_SHORT_PERIOD_SHARE: f64 = 0.2;
 
@@ -249,7 +252,7 @@ pub fn flight_modes(
                 FlightModeKind::Neutral,
                 "neutral: rigid translation or heading".to_string(),
             )
-        } else if s.re <= 0.0 && !moves_the_air_less_than_the_structure(system, &p.vector) {
+        } else if s.re <= 0.0 && structure_share(system, &p.vector) < MIN_STRUCTURE_SHARE {
             (
                 FlightModeKind::Aero,
                 "aerodynamic lag (inflow states)".to_string(),
@@ -391,21 +394,20 @@ pub fn flight_modes(
         basis.push(v.into_iter().map(|c| c / norm).collect());
         true
     });
+    out.sort_by(|a, b| a.frequency_rad_s.total_cmp(&b.frequency_rad_s));
     // Complex lateral roots: the slowest is the Dutch roll; a faster one is an inflow lag
     // oscillating with the roll.
     let mut dutch_roll_seen = false;
-    let mut by_frequency: Vec<usize> = (0..out.len()).collect();
-    by_frequency.sort_by(|&a, &b| out[a].frequency_rad_s.total_cmp(&out[b].frequency_rad_s));
-    for i in by_frequency {
-        if out[i].name == FlightModeKind::DutchRoll {
-            if dutch_roll_seen && out[i].eigenvalue.re <= 0.0 {
-                out[i].name = FlightModeKind::Aero;
-                out[i]
-                    .description
-                    .push_str(" (inflow lag oscillating with roll)");
-            }
-            dutch_roll_seen = true;
+    for m in out
+        .iter_mut()
+        .filter(|m| m.name == FlightModeKind::DutchRoll)
+    {
+        if dutch_roll_seen && m.eigenvalue.re <= 0.0 {
+            m.name = FlightModeKind::Aero;
+            m.description
+                .push_str(" (inflow lag oscillating with roll)");
         }
+        dutch_roll_seen = true;
     }
     // Real lateral roots: the slowest is the spiral; the fastest that is mostly bank is the roll
     // subsidence; the others are inflow lags that carry lateral motion.
@@ -439,19 +441,13 @@ pub fn flight_modes(
             m.description = format!("UNSTABLE: {}", m.description);
         }
     }
-    out.sort_by(|a, b| a.frequency_rad_s.total_cmp(&b.frequency_rad_s));
     Ok(out)
 }
 
-/// True unless the eigenvector is (almost) all inflow: compared in velocity units, the inflow
-/// states against the element velocities δV ≈ δP/μ, at least 1 % of the sum must be the
-/// structure's. (The inflow of a rigid-body mode is of the order of U times its angle of attack,
-/// which dwarfs its displacements and rotations in a plain norm.)
-fn moves_the_air_less_than_the_structure(system: &System, v: &[Complex64]) -> bool {
-    structure_share(system, v) >= 0.01
-}
-
-/// Share of the element velocities in (element velocities + inflow), velocity units.
+/// Share of the element velocities in (element velocities + inflow), in velocity units (the
+/// element velocities δV ≈ δP/μ against the inflow states). The inflow of a rigid-body mode is of
+/// the order of U times its angle of attack, which dwarfs its displacements and rotations in a
+/// plain norm, so the share of [`crate::modes`]' element-motion test would call it a lag.
 pub fn structure_share(system: &System, v: &[Complex64]) -> f64 {
     let layout = system.layout();
     let cs = layout.column_scale();

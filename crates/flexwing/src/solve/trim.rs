@@ -9,7 +9,7 @@
 //! undeformed aircraft pitched to a strip-theory estimate of the angle of attack and continues in
 //! the load factor (gravity, airloads and control forces together) when a full step fails.
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Rotation3, Vector3};
 
 use crate::error::SolveError;
 use crate::rotation::rotation_vector;
@@ -184,9 +184,4 @@ fn unmet_condition(system: &System, inputs: &Inputs, params: &SteadyParams, x0: 
 pub fn flight_path_angle(inputs: &Inputs) -> f64 {
     let v = inputs.flight.velocity;
     v[2].atan2(v[0].hypot(v[1]))
-}
-
-/// The pitch rotation about a1 by `angle` [rad] (nose up for a2 forward, a3 up).
-pub fn pitch_rotation(angle: f64) -> Matrix3<f64> {
-    *Rotation3::from_axis_angle(&Vector3::x_axis(), angle).matrix()
 }

@@ -25,29 +25,20 @@ use crate::system::Inputs;
 pub struct ControlEquations {
     /// Index of the first control state; control k is state `start + k`.
     start: usize,
-    /// Number of controls.
-    count: usize,
-    /// For each control: `Some(i)` if it is the i-th trim unknown (its row is û_ref,i = 0).
+    /// For each control (one entry per control): `Some(i)` if it is the i-th trim unknown (its row is û_ref,i = 0).
     trimmed: Vec<Option<usize>>,
     /// First displacement unknown of the trim reference node (when any control is trimmed).
     reference: Option<usize>,
 }
 
 impl ControlEquations {
-    /// The equations of `count` control states starting at `start`; `trimmed[k] = Some(i)`
-    /// makes control k the i-th trim unknown, with the displacement of the reference node
-    /// (`reference`, first of its û unknowns) as its condition.
-    pub fn new(
-        start: usize,
-        count: usize,
-        trimmed: Vec<Option<usize>>,
-        reference: Option<usize>,
-    ) -> Self {
-        debug_assert_eq!(trimmed.len(), count);
+    /// The equations of the control states starting at `start`, one per entry of `trimmed`;
+    /// `trimmed[k] = Some(i)` makes control k the i-th trim unknown, with the displacement of
+    /// the reference node (`reference`, first of its û unknowns) as its condition.
+    pub fn new(start: usize, trimmed: Vec<Option<usize>>, reference: Option<usize>) -> Self {
         debug_assert!(trimmed.iter().all(Option::is_none) || reference.is_some());
         Self {
             start,
-            count,
             trimmed,
             reference,
         }
@@ -66,9 +57,9 @@ impl Component for ControlEquations {
         inputs: &Inputs,
         r: &mut Rows<'_, T>,
     ) {
-        for k in 0..self.count {
+        for (k, &trimmed) in self.trimmed.iter().enumerate() {
             let row = self.start + k;
-            match (self.trimmed[k], self.reference) {
+            match (trimmed, self.reference) {
                 (Some(i), Some(u)) => r.add(row, x.get(u + i)),
                 _ => {
                     let u = inputs.controls.get(k).copied().unwrap_or(0.0);
@@ -85,9 +76,9 @@ impl Component for ControlEquations {
         _inputs: &Inputs,
         jac: &mut JacobianSink<'_>,
     ) {
-        for k in 0..self.count {
+        for (k, &trimmed) in self.trimmed.iter().enumerate() {
             let row = self.start + k;
-            match (self.trimmed[k], self.reference) {
+            match (trimmed, self.reference) {
                 (Some(i), Some(u)) => jac.dx(row, u + i, 1.0),
                 _ => jac.dx(row, row, 1.0),
             }

@@ -411,7 +411,6 @@ impl System {
         let reference = trim.and_then(|t| builder.layout().node(t.reference_node).displacement());
         components.push(Box::new(controls::ControlEquations::new(
             controls.start,
-            controls.len(),
             trimmed,
             reference,
         )));

@@ -16,6 +16,15 @@ pub fn wing(overrides: &[&str]) -> Model {
         .unwrap()
 }
 
+/// The built-in Patil aircraft deck (models/patil-aircraft.toml) with `--set`-style overrides.
+pub fn aircraft(overrides: &[&str]) -> Model {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    deck::read_str(deck::PATIL_AIRCRAFT, deck::PATIL_AIRCRAFT_NAME, &o)
+        .unwrap()
+        .to_model()
+        .unwrap()
+}
+
 /// Largest relative errors of the assembled analytic Jacobians dR/dx and dR/dẋ of `sys` at
 /// (x, ẋ, inputs) against complex-step derivatives (step 1e-30, exact to round-off), each
 /// relative to the largest derivative.
