@@ -162,13 +162,31 @@ pub struct SimulateArgs {
     /// Largest element-centre displacement of the initial perturbation [m].
     #[arg(long, default_value_t = 0.01)]
     pub amplitude: f64,
-    /// Step formula: `bdf2` (default: second order, damps only the frequencies the step does
-    /// not resolve; robust on deformed models with rigid EA), `midpoint` (theory §8: second
-    /// order, no numerical damping, can grow spuriously), or `theta=T` with T in [0.5, 1].
-    /// Every march stops with an error if a free motion grows faster than its linearised roots
-    /// allow.
-    #[arg(long, default_value = "bdf2")]
+    /// Step formula: `alpha` (default: generalised-α with ρ∞ = 0.8, second order, damps the
+    /// frequencies the step does not resolve; robust on deformed models with rigid EA),
+    /// `alpha=R` (ρ∞ = R in [0, 1]; 1 is the midpoint rule), `bdf2` (second order, more
+    /// damping of resolved modes), `midpoint` (theory §8: no numerical damping, can grow
+    /// spuriously with rigid EA), or `theta=T` with T in [0.5, 1]. Every march stops with an
+    /// error if a free motion grows faster than its linearised roots allow.
+    #[arg(long, default_value = "alpha")]
     pub scheme: String,
+    /// Length of the march [s] (default: --steps times --dt).
+    #[arg(long)]
+    pub time: Option<f64>,
+    /// Adaptive steps: the local error allowed per step in each differential unknown (relative
+    /// to max(1, |x|) in the scaled units of theory §3.8, e.g. 1e-6); --dt is the first step.
+    /// Still young: right after a large release the steps can shrink until Newton fails (the
+    /// history up to there is kept); a looser tolerance or a fixed --dt then.
+    #[arg(long)]
+    pub tol: Option<f64>,
+    /// Write the march state at its end (time, state and step history) to this JSON file, to
+    /// continue it later with --restart.
+    #[arg(long)]
+    pub save_state: Option<std::path::PathBuf>,
+    /// Continue the march saved with --save-state (same deck and options) instead of releasing
+    /// a mode; --time or --steps give the length of the continuation.
+    #[arg(long)]
+    pub restart: Option<std::path::PathBuf>,
     /// For a free-flying aircraft: the flight mode to release along (phugoid, short_period,
     /// dutch_roll, roll, spiral; default phugoid); the march starts from the trim.
     #[arg(long)]

@@ -2,7 +2,9 @@
 
 use anyhow::{bail, Context, Result};
 use flexwing::modes;
-use flexwing::transient::{largest_growth_rate, release_along, Scheme, Transient, TransientParams};
+use flexwing::transient::{
+    largest_growth_rate, release_along, MarchState, Scheme, StepControl, Transient, TransientParams,
+};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
@@ -13,14 +15,27 @@ use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::SimulateArgs;
 
-/// Parse `--scheme`: midpoint, bdf2 or theta=T.
+/// Parse `--scheme`: alpha, alpha=R, midpoint, bdf2 or theta=T.
 fn parse_scheme(spec: &str) -> Result<Scheme> {
     match spec.trim() {
         "midpoint" => Ok(Scheme::Theta(0.5)),
         "bdf2" => Ok(Scheme::Bdf2),
+        "alpha" => Ok(flexwing::transient::DEFAULT_SCHEME),
+        other if other.starts_with("alpha=") => {
+            let r = &other["alpha=".len()..];
+            let rho_inf: f64 = r
+                .parse()
+                .with_context(|| format!("--scheme: `{r}` is not a number"))?;
+            if !(0.0..=1.0).contains(&rho_inf) {
+                bail!("--scheme: the generalised-alpha rho_inf must be between 0 and 1 (got {rho_inf})");
+            }
+            Ok(Scheme::GeneralizedAlpha { rho_inf })
+        }
         other => {
             let Some(t) = other.strip_prefix("theta=") else {
-                bail!("--scheme: expected midpoint, bdf2 or theta=T, got `{other}`");
+                bail!(
+                    "--scheme: expected alpha, alpha=R, midpoint, bdf2 or theta=T, got `{other}`"
+                );
             };
             let t: f64 = t
                 .parse()
@@ -183,6 +198,14 @@ pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
             args.dt
         );
     }
+    if let Some(tol) = args.tol {
+        if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
+            bail!(
+                "--tol: the local error tolerance must be positive and below 1 (got {}), e.g. 1e-6",
+                num(tol)
+            );
+        }
+    }
     if !(args.amplitude.is_finite() && args.amplitude > 0.0) {
         bail!(
             "--amplitude: must be positive and finite (got {}) [m]",
@@ -203,6 +226,70 @@ pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The number of fixed steps and the length [s] of the march: --time over --dt, or --steps.
+fn march_length(args: &SimulateArgs) -> Result<(usize, f64)> {
+    let Some(time) = args.time else {
+        return Ok((args.steps, args.steps as f64 * args.dt));
+    };
+    if !(time.is_finite() && time > 0.0) {
+        bail!(
+            "--time: the length of the march must be positive and finite (got {})",
+            num(time)
+        );
+    }
+    let steps = (time / args.dt - 1e-9).ceil().max(1.0);
+    if args.tol.is_none() && steps > MAX_STEPS as f64 {
+        bail!(
+            "--time: {} s in steps of {} s is more than the limit of {MAX_STEPS} steps for one \
+             run; use a larger --dt, --tol, or run in parts with --save-state and --restart",
+            num(time),
+            args.dt
+        );
+    }
+    Ok((steps as usize, time))
+}
+
+/// Read a march state saved by --save-state, for a system of `n` unknowns.
+fn read_march_state(
+    path: &std::path::Path,
+    n: usize,
+    inputs: &flexwing::system::Inputs,
+) -> Result<MarchState> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("--restart: cannot read {}", path.display()))?;
+    let state: MarchState = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "--restart: {} is not a march state written by --save-state",
+            path.display()
+        )
+    })?;
+    let lengths_ok = state.state.len() == n
+        && state
+            .previous
+            .as_ref()
+            .is_none_or(|(p, h)| p.len() == n && *h > 0.0)
+        && state.rate.as_ref().is_none_or(|r| r.len() == n);
+    if !lengths_ok || !state.time.is_finite() || state.time < inputs.time {
+        bail!(
+            "--restart: the march state in {} does not fit this model ({} unknowns, the state \
+             has {}): restart with the deck and options of the saved run",
+            path.display(),
+            n,
+            state.state.len()
+        );
+    }
+    Ok(state)
+}
+
+/// Write a march state (JSON) atomically: a temporary file beside it, then a rename.
+fn write_march_state(path: &std::path::Path, state: &MarchState) -> Result<()> {
+    let text = serde_json::to_string(state)?;
+    let tmp = path.with_extension("json.partial");
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .with_context(|| format!("--save-state: cannot write {}", path.display()))
 }
 
 pub fn run(args: &SimulateArgs) -> Result<()> {
@@ -235,26 +322,41 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             ua.total_cmp(&ub)
         })
         .unwrap_or(0);
+    let (steps, duration) = march_length(args)?;
+    let adaptive = args.tol.map(|tolerance| StepControl {
+        tolerance,
+        duration,
+        // A step may shrink to 1e-4 of the first one and grow to 100 times it.
+        dt_min: args.dt * 1e-4,
+        dt_max: (args.dt * 100.0).min(duration),
+    });
     let params = TransientParams {
         dt: args.dt,
-        steps: args.steps,
+        steps,
         newton,
         scheme,
+        adaptive,
     };
     let march = Transient::at(&system, &inputs)?;
+    let mut state = match &args.restart {
+        Some(path) => read_march_state(path, system.len(), &inputs)?,
+        None => MarchState::start(inputs.time, start.clone()),
+    };
     // The growth a free motion about the steady state may have: anything faster is numerical
     // and stops the march (transient::run_checked).
     let rate = largest_growth_rate(&system, &inputs, &x0, args.mode.max(6))
         .context("the roots about the steady state (for the spurious-growth check) failed")?;
+    // Progress in thousandths of the march's time (adaptive steps have no known count).
     let bar = if args.deck.json {
-        ProgressBar::with_draw_target(Some(args.steps as u64), ProgressDrawTarget::hidden())
+        ProgressBar::with_draw_target(Some(1000), ProgressDrawTarget::hidden())
     } else {
-        ProgressBar::new(args.steps as u64)
+        ProgressBar::new(1000)
     };
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} steps {elapsed_precise}")
+        ProgressStyle::with_template("{bar:40} {percent} % of the march {elapsed_precise}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    let t_start = state.time - inputs.time;
     let dir = out_dir(&args.deck.out, "simulate")?;
     let header = [
         "time_s", "du1_m", "du2_m", "du3_m", "dtheta1", "dtheta2", "dtheta3",
@@ -262,12 +364,12 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     // The history goes to disk as it is computed; memory keeps one peak value per step and at
     // most MAX_PLOT_POINTS rows for the plot.
     let mut csv = table::CsvStream::create(&dir.join("history.csv"), &header)?;
-    let thin = (args.steps + 1).div_ceil(MAX_PLOT_POINTS).max(1);
+    let thin = (steps + 1).div_ceil(MAX_PLOT_POINTS).max(1);
     let mut plotted: Vec<[f64; 3]> = Vec::new();
     let mut peaks: Vec<f64> = Vec::new();
     let mut write_error: Option<anyhow::Error> = None;
     let e0 = system.element_state(&x0, watch);
-    let report = march.run_checked(&start, &x0, rate, &params, &mut |t, x| {
+    let report = march.run_checked_from(&mut state, &x0, rate, &params, &mut |t, x| {
         let e = system.element_state(x, watch);
         let du = e.u - e0.u;
         let dth = e.theta - e0.theta;
@@ -281,9 +383,14 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             plotted.push([t, du[2], dth[0]]);
         }
         peaks.push(du[2].abs().max(dth[0].abs()));
-        bar.inc(1);
+        bar.set_position((1000.0 * (t - t_start) / duration).clamp(0.0, 1000.0) as u64);
     })?;
     bar.finish_and_clear();
+    // The march's end: the last completed step (also after a failure).
+    let end_time = state.time - inputs.time;
+    if let Some(path) = &args.save_state {
+        write_march_state(path, &state)?;
+    }
     if let Some(err) = write_error {
         return Err(err);
     }
@@ -319,10 +426,15 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
                 "mode": json_mode,
                 "watched_element": watch,
                 "dt": args.dt,
+                "scheme": format!("{scheme:?}"),
+                "adaptive_tolerance": args.tol,
+                "start_time_s": t_start,
+                "end_time_s": end_time,
+                "rejected_steps": report.rejected_steps,
                 "steps_done": report.steps,
                 "newton_iterations": report.iterations,
                 "steps_at_roundoff": report.steps_at_roundoff,
-                "failure": report.failure.as_ref().map(|(k, e)| json!({"step": k, "time": *k as f64 * args.dt, "error": e.to_string()})),
+                "failure": report.failure.as_ref().map(|(k, e)| json!({"step": k, "time": end_time, "error": e.to_string()})),
                 "peak_u3_or_theta1_first_tenth": peak_between(0, head),
                 "peak_u3_or_theta1_last_tenth": peak_between(tail, n),
                 "output_folder": dir.display().to_string(),
@@ -330,9 +442,15 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         ))?;
     } else {
         emit(&format!(
-            "{title}\n{} steps of {} s, {} Newton iterations; largest |du3|, |dtheta1| over the last tenth: {:.4e} (start {:.4e})\nwrote {}\n",
+            "{title}\n{} steps{} from t = {t_start} s to {end_time:.6} s, {} Newton iterations; largest |du3|, |dtheta1| over the last tenth: {:.4e} (start {:.4e})\nwrote {}\n",
             report.steps,
-            args.dt,
+            match args.tol {
+                Some(tol) => format!(
+                    " (adaptive, tolerance {tol:e}, {} rejected)",
+                    report.rejected_steps
+                ),
+                None => format!(" of {} s", args.dt),
+            },
             report.iterations,
             peak_between(tail, n),
             peak_between(0, n),
@@ -342,9 +460,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     if let Some((k, e)) = &report.failure {
         if let flexwing::SolveError::SpuriousGrowth { .. } = e {
             bail!(
-                "the march was stopped at step {k} (t = {:.4} s): {e}; the history up to it is \
-                 in {}",
-                *k as f64 * args.dt,
+                "the march was stopped at step {k} (t = {end_time:.4} s): {e}; the history up to \
+                 it is in {}",
                 dir.join("history.csv").display()
             );
         }
@@ -357,8 +474,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             " (try a smaller --dt)"
         };
         bail!(
-            "time step {k} (t = {:.4} s) did not converge: {e}; the history up to it is in {}{hint}",
-            *k as f64 * args.dt,
+            "time step {k} (from t = {end_time:.4} s) did not converge: {e}; the history up to it \
+             is in {}{hint}",
             dir.join("history.csv").display()
         );
     }

@@ -165,6 +165,47 @@ fn simulate_writes_a_decaying_history_and_rejects_a_bad_step() {
 }
 
 #[test]
+fn simulate_restarts_from_a_saved_state_and_marches_with_adaptive_steps() {
+    // 20 steps saved and continued for 20 more end where 40 straight steps end (the march state
+    // carries the scheme's history), and an adaptive march of the same 0.4 s agrees with them
+    // to its tolerance (mode 1 at 20 m/s, 1 cm release; du3 at 0.4 s is 3.3e-4 m, the two differ
+    // by 0.2 %). (A 1 cm release along the torsion mode, mode 3, still defeats the adaptive
+    // control at tol 1e-6 and below: issue 10 note.)
+    let dir = temp_dir("restart");
+    let run = |extra: &[&str], out: &str| {
+        let mut args = vec![
+            "simulate", "--speed", "20", "--dt", "0.01", "--json", "--out", out,
+        ];
+        args.extend_from_slice(extra);
+        flexwing_json(&args, &dir)
+    };
+    let last_row = |out: &str| -> Vec<f64> {
+        let csv = std::fs::read_to_string(dir.join(out).join("history.csv")).unwrap();
+        let line = csv.lines().last().unwrap().to_string();
+        line.split(',').map(|v| v.parse().unwrap()).collect()
+    };
+    run(&["--steps", "40"], "straight");
+    run(&["--steps", "20", "--save-state", "state.json"], "first");
+    let v = run(&["--steps", "20", "--restart", "state.json"], "second");
+    assert!(
+        (v["end_time_s"].as_f64().unwrap() - 0.4).abs() < 1e-9,
+        "{v}"
+    );
+    assert_eq!(last_row("second"), last_row("straight"));
+    let v = run(&["--time", "0.4", "--tol", "1e-7"], "adaptive");
+    assert!(v["failure"].is_null(), "{v}");
+    let (a, b) = (last_row("adaptive"), last_row("straight"));
+    assert!((a[0] - 0.4).abs() < 1e-9, "{a:?}");
+    // The fixed 10 ms steps and the adaptive ones differ by their time-step errors.
+    assert!((a[3] - b[3]).abs() < 1e-2 * b[3].abs(), "{a:?} {b:?}");
+    let bad = flexwing(&["simulate", "--restart", "missing.json"], &dir);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--restart: cannot read"));
+    let bad = flexwing(&["simulate", "--tol", "0"], &dir);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--tol"));
+}
+
+#[test]
 fn a_buckled_column_is_reported_unstable_with_its_euler_load() {
     // The shipped wing as a cantilever column: 300 N along -a1 at the tip, above the Euler load
     // pi^2 EI2 / (4 L^2) = pi^2 2e4 / (4 16^2) = 192.8 N (Timoshenko & Gere §2.1).

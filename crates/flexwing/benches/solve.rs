@@ -154,6 +154,13 @@ fn bench_aircraft(c: &mut Criterion) {
     g.bench_function("flight_modes_40_roots_25ms", |b| {
         b.iter(|| flexible.flight_modes(&t, 40).unwrap())
     });
+    for (name, factor) in [("stiffened_x5", "5"), ("rigid_x1e4", "1e4")] {
+        let (_, aircraft) = load(&[&format!("structure.stiffness_factor={factor}")]);
+        let t = aircraft.trim(&at25, &params, None).unwrap();
+        g.bench_function(format!("flight_modes_40_roots_25ms_{name}"), |b| {
+            b.iter(|| aircraft.flight_modes(&t, 40).unwrap())
+        });
+    }
     g.finish();
 }
 

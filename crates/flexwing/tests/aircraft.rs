@@ -279,6 +279,11 @@ fn a_trim_that_cannot_converge_says_so() {
 /// The shipped aircraft with a rudder (a flap on the fin) as the lateral trim control and the
 /// payload `offset` m to starboard.
 fn asymmetric(offset: f64) -> Model {
+    asymmetric_with(offset, &[])
+}
+
+/// [`asymmetric`] with `--set` overrides.
+fn asymmetric_with(offset: f64, sets: &[String]) -> Model {
     let text = deck::PATIL_AIRCRAFT
         .replace(
             r#"controls = ["thrust", "elevator", "side_force"]"#,
@@ -289,7 +294,7 @@ fn asymmetric(offset: f64) -> Model {
             &format!("offset = [{offset}, 0.0, 0.0]\ninertia = [200.0, 200.0, 200.0]"),
         )
         + "\n[controls.rudder]\nkind = \"flap\"\nmembers = [\"vtail\"]\ncl_delta = 2.5\ncm_delta = -0.35\ncd_delta = 0.15\n";
-    deck::read_str(&text, "asymmetric.toml", &[])
+    deck::read_str(&text, "asymmetric.toml", sets)
         .unwrap()
         .to_model()
         .unwrap()
@@ -325,4 +330,20 @@ fn an_asymmetric_aircraft_trims_with_its_rudder_and_mirrors() {
     assert!((right.attitude[0] - left.attitude[0]).abs() < 1e-10);
     assert!((right.attitude[1] + left.attitude[1]).abs() < 1e-10);
     assert!((right.attitude[2] + left.attitude[2]).abs() < 1e-10);
+}
+
+#[test]
+fn a_stiff_asymmetric_aircraft_without_ailerons_is_a_trim_error() {
+    // At x1e4 the wing has no dihedral: the fin's side force (sideslip and rudder) must vanish
+    // for yaw balance, so nothing balances the payload's roll moment, and no trim exists at any
+    // rudder angle (the x1 wing's bent-up dihedral is what trims it above). An error naming the
+    // unmet equation, not a "trim".
+    let model = asymmetric_with(0.3, &["structure.stiffness_factor=1e4".to_string()]);
+    let ff = FreeFlight::new(&model, &SystemOptions::default()).unwrap();
+    let inputs = ff.trim_system.operating_point().clone();
+    let err = ff
+        .trim(&inputs, &SteadyParams::default(), None)
+        .unwrap_err();
+    assert!(matches!(err, SolveError::TrimFailed { .. }), "{err}");
+    assert!(err.to_string().contains("worst unmet equation"), "{err}");
 }

@@ -7,7 +7,10 @@ use common::wing;
 use flexwing::eigen::{eigen_near, Pencil};
 use flexwing::static_solve::{self, SteadyParams};
 use flexwing::system::{System, SystemOptions};
-use flexwing::transient::{Scheme, Transient, TransientParams, SPURIOUS_GROWTH_FACTOR};
+use flexwing::transient::{
+    MarchState, Scheme, StepControl, Transient, TransientParams, DEFAULT_RHO_INF, DEFAULT_SCHEME,
+    SPURIOUS_GROWTH_FACTOR,
+};
 use flexwing::SolveError;
 use num_complex::Complex64;
 
@@ -73,6 +76,30 @@ fn release_with(
     steps: usize,
     scheme: Scheme,
 ) -> (Complex64, Complex64, Vec<f64>) {
+    let params = TransientParams {
+        dt,
+        steps,
+        scheme,
+        ..Default::default()
+    };
+    let (s, c, history, report) = release_timed(options, speed, guess, &params);
+    assert!(report.failure.is_none(), "{:?}", report.failure);
+    (s, c, history.into_iter().map(|(_, y)| y).collect())
+}
+
+/// [`release_with`] with any march settings: the root, the mode's initial coefficient, the
+/// (time, value) history and the report.
+fn release_timed(
+    options: &SystemOptions,
+    speed: f64,
+    guess: Complex64,
+    params: &TransientParams,
+) -> (
+    Complex64,
+    Complex64,
+    Vec<(f64, f64)>,
+    flexwing::transient::TransientReport,
+) {
     let s = format!("flight.speed={speed}");
     let model = wing(&[s.as_str()]);
     let system = System::with_options(&model, options).unwrap();
@@ -100,17 +127,10 @@ fn release_with(
         }
     }
     let mut history = Vec::new();
-    let params = TransientParams {
-        dt,
-        steps,
-        scheme,
-        ..Default::default()
-    };
     let report = march
-        .run(&start, &params, &mut |_, x| history.push(x[k] - x0[k]))
+        .run(&start, params, &mut |t, x| history.push((t, x[k] - x0[k])))
         .unwrap();
-    assert!(report.failure.is_none(), "{:?}", report.failure);
-    (pair.value, vk * eps, history)
+    (pair.value, vk * eps, history, report)
 }
 
 #[test]
@@ -245,11 +265,10 @@ fn bdf2_damps_an_undamped_mode_at_the_rate_of_its_principal_root() {
     );
 }
 
-#[test]
-fn bdf2_marches_the_drooped_wing_with_rigid_axial_stiffness() {
-    // docs/theory-notes.md: on the wing drooped by gravity (in vacuo, EA rigid) the midpoint rule
-    // blows up within ~300 steps of 10 ms after a 5 cm release; BDF2 stays bounded and the
-    // motion, undamped physically, decays only slowly.
+/// The drooped wing in vacuo (gravity, EA rigid) released by 5 cm along its second mode and
+/// marched 600 steps of 10 ms with `scheme`: the report and the first and last envelopes of the
+/// tip motion (steps 0-100 and 500-600).
+fn drooped_in_vacuo(scheme: Scheme) -> (flexwing::transient::TransientReport, f64, f64) {
     let model = wing(&["gravity.enabled=true", "flight.speed=1"]);
     let system = System::with_options(&model, &SystemOptions::in_vacuo()).unwrap();
     let steady = SteadyParams {
@@ -265,7 +284,7 @@ fn bdf2_marches_the_drooped_wing_with_rigid_axial_stiffness() {
     let params = TransientParams {
         dt: 0.01,
         steps: 600,
-        scheme: Scheme::Bdf2,
+        scheme,
         ..Default::default()
     };
     let report = march
@@ -273,10 +292,37 @@ fn bdf2_marches_the_drooped_wing_with_rigid_axial_stiffness() {
             tip.push((system.element_state(x, e).u - system.element_state(&x0, e).u).norm())
         })
         .unwrap();
-    assert!(report.failure.is_none(), "{:?}", report.failure);
-    let first = tip[..100].iter().fold(0.0_f64, |m, v| m.max(*v));
-    let last = tip[500..].iter().fold(0.0_f64, |m, v| m.max(*v));
-    assert!(last < 1.5 * first && last > 0.2 * first, "{first} {last}");
+    let envelope = |r: std::ops::Range<usize>| {
+        tip[r.start.min(tip.len())..r.end.min(tip.len())]
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(*v))
+    };
+    (report, envelope(0..100), envelope(500..601))
+}
+
+#[test]
+fn bdf2_and_generalized_alpha_march_the_drooped_wing_with_rigid_axial_stiffness() {
+    // docs/theory-notes.md: on the wing drooped by gravity (in vacuo, EA rigid) the midpoint rule
+    // blows up within ~300 steps of 10 ms after a 5 cm release; BDF2 and the default
+    // generalised-α stay bounded and the motion, undamped physically, decays only slowly.
+    for scheme in [Scheme::Bdf2, DEFAULT_SCHEME] {
+        let (report, first, last) = drooped_in_vacuo(scheme);
+        assert!(report.failure.is_none(), "{scheme:?}: {:?}", report.failure);
+        assert!(
+            last < 1.5 * first && last > 0.2 * first,
+            "{scheme:?}: {first} {last}"
+        );
+    }
+}
+
+#[test]
+fn the_midpoint_rule_fails_on_the_drooped_wing_with_rigid_axial_stiffness() {
+    // The case above is one that discriminates: the midpoint rule does not survive it.
+    let (report, first, last) = drooped_in_vacuo(Scheme::Theta(0.5));
+    assert!(
+        report.failure.is_some() || last > 1.5 * first,
+        "{report:?} {first} {last}"
+    );
 }
 
 #[test]
@@ -527,4 +573,236 @@ fn spurious_growth_of_the_midpoint_rule_is_an_error_not_a_result() {
         }
         other => panic!("expected SpuriousGrowth, got {other:?}"),
     }
+}
+
+/// Principal root of the generalised-α step (Jansen, Whiting & Hulbert 2000) on ẏ = s y: the
+/// eigenvalue nearest exp(s dt) of the 2x2 map (y_n, ẏ_n) -> (y_{n+1}, ẏ_{n+1}) defined by
+/// α_m ẏ_{n+1} + (1 − α_m) ẏ_n = s (α_f y_{n+1} + (1 − α_f) y_n) and
+/// y_{n+1} = y_n + dt ((1 − γ) ẏ_n + γ ẏ_{n+1}).
+fn generalized_alpha_map(s: Complex64, dt: f64, rho_inf: f64) -> Complex64 {
+    let (am, af, g) = Scheme::alpha_parameters(rho_inf);
+    let one = Complex64::new(1.0, 0.0);
+    // M [y1, v1] = N [y0, v0]
+    let m = [[-one, one * g * dt], [-s * af, one * am]];
+    let n = [
+        [-one, -one * dt * (1.0 - g)],
+        [s * (1.0 - af), -one * (1.0 - am)],
+    ];
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let mi = [
+        [m[1][1] / det, -m[0][1] / det],
+        [-m[1][0] / det, m[0][0] / det],
+    ];
+    let g2 = |i: usize, j: usize| mi[i][0] * n[0][j] + mi[i][1] * n[1][j];
+    let (a, b, c, d) = (g2(0, 0), g2(0, 1), g2(1, 0), g2(1, 1));
+    let half_trace = (a + d) / 2.0;
+    let q = (half_trace * half_trace - (a * d - b * c)).sqrt();
+    let target = (s * dt).exp();
+    [half_trace + q, half_trace - q]
+        .into_iter()
+        .min_by(|p, r| (p - target).norm().total_cmp(&(r - target).norm()))
+        .unwrap()
+}
+
+#[test]
+fn generalized_alpha_parameters_reduce_to_the_midpoint_rule_at_rho_one() {
+    // Jansen, Whiting & Hulbert (2000), eqs. 17-19: rho_inf = 1 gives alpha_m = alpha_f =
+    // gamma = 1/2 (the midpoint rule), rho_inf = 0 gives alpha_m = 3/2, alpha_f = 1, gamma = 1.
+    let (am, af, g) = Scheme::alpha_parameters(1.0);
+    assert!((am - 0.5).abs() < 1e-15 && (af - 0.5).abs() < 1e-15 && (g - 0.5).abs() < 1e-15);
+    let (am, af, g) = Scheme::alpha_parameters(0.0);
+    assert!((am - 1.5).abs() < 1e-15 && (af - 1.0).abs() < 1e-15 && (g - 1.0).abs() < 1e-15);
+    // The step map at rho_inf = 1 is the Cayley map; its spurious root sits at infinity on |z| = 1.
+    let s = Complex64::new(-0.9, 28.2);
+    assert!((generalized_alpha_map(s, 0.005, 1.0) - cayley(s, 0.005)).norm() < 1e-12);
+}
+
+#[test]
+fn generalized_alpha_march_follows_its_step_map_to_second_order() {
+    // Torsion root of the 8-element wing at 20 m/s (s = -0.927 + 28.219i, theory §11.3). After
+    // the spurious root (|z| <= 0.64 for rho_inf = 0.8) has died out, the history of the released
+    // mode multiplies by the principal root of the scheme's step map every step; halving dt
+    // divides the error of ln(z)/dt against s by 4.
+    let errors: Vec<f64> = [0.01, 0.005]
+        .into_iter()
+        .map(|dt| {
+            let steps = (2.0 / dt) as usize;
+            let (s, _, h) = release_with(
+                &SystemOptions::default(),
+                20.0,
+                Complex64::new(-0.93, 28.2),
+                dt,
+                steps,
+                DEFAULT_SCHEME,
+            );
+            let z = generalized_alpha_map(s, dt, DEFAULT_RHO_INF);
+            let measured = measured_multiplier(&h[steps / 4..]);
+            assert!(
+                (measured - z).norm() < 1e-6,
+                "dt {dt}: measured {measured}, step map {z}"
+            );
+            // ... and not the midpoint rule's (6.8e-5 and 8.6e-6 away at these steps).
+            assert!((measured - cayley(s, dt)).norm() > 5e-6, "{measured}");
+            (z.ln() / dt - s).norm()
+        })
+        .collect();
+    let order = (errors[0] / errors[1]).log2();
+    assert!((order - 2.0).abs() < 0.1, "{errors:?}: order {order}");
+}
+
+/// The issue-10 case: the shipped wing (rigid EA) at 3°, gravity, 23 m/s, drooped and bent by
+/// its steady state, released by `amplitude` m along its least stable root; `steps` steps of
+/// 0.01 s with `scheme`. Returns the root, the report and the tip displacement history
+/// (relative to the steady state, along the root's largest tip component).
+fn drooped_wing_release(
+    scheme: Scheme,
+    steps: usize,
+) -> (Complex64, flexwing::transient::TransientReport, Vec<f64>) {
+    let model = wing(&[
+        "flight.root_aoa_deg=3",
+        "gravity.enabled=true",
+        "flight.speed=23",
+    ]);
+    let system = System::new(&model).unwrap();
+    let steady = SteadyParams {
+        load_steps: 10,
+        ..Default::default()
+    };
+    let x0 = static_solve::solve(&system, &steady, None).unwrap().x;
+    let pencil = Pencil::at_steady_state(&system, &x0, system.operating_point()).unwrap();
+    // theory-notes (time marching): the 3° flutter root at 23 m/s, 0.091 + 15.41i.
+    let pair = eigen_near(&pencil, Complex64::new(0.1, 17.0), 1)
+        .unwrap()
+        .remove(0);
+    let start = flexwing::transient::release_along(&system, &x0, &pair.vector, 1e-3).unwrap();
+    let march = Transient::new(&system).unwrap();
+    let e = system.n_elements() - 1;
+    let u = system.layout().element(e).u();
+    let k = (u..u + 3)
+        .max_by(|&a, &b| pair.vector[a].norm().total_cmp(&pair.vector[b].norm()))
+        .unwrap();
+    let mut tip = Vec::new();
+    let params = TransientParams {
+        dt: 0.01,
+        steps,
+        scheme,
+        ..Default::default()
+    };
+    let report = march
+        .run(&start, &params, &mut |_, x| tip.push(x[k] - x0[k]))
+        .unwrap();
+    (pair.value, report, tip)
+}
+
+#[test]
+fn the_default_scheme_marches_the_drooped_flutter_case_at_its_growth_rate() {
+    // Issue 10: the drooped rigid-EA wing at 3°, gravity, 23 m/s marches with the default scheme
+    // at dt = 0.01 s (the midpoint rule blows up at t ≈ 0.94 s, docs/theory-notes.md), and the
+    // measured growth rate matches the eigenvalue within 2 % (the scheme's own step map predicts
+    // 0.8 % low at rho_inf = 0.8; BDF2's 24 % low).
+    let (s, report, tip) = drooped_wing_release(DEFAULT_SCHEME, 400);
+    assert!(s.re > 0.0 && (s.im - 15.4).abs() < 1.0, "{s}");
+    assert!(report.failure.is_none(), "{:?}", report.failure);
+    let z = measured_multiplier(&tip[100..]);
+    let rate = z.norm().ln() / 0.01;
+    assert!(
+        (rate / s.re - 1.0).abs() < 0.02,
+        "measured growth {rate} 1/s against the root {s}"
+    );
+}
+
+#[test]
+fn adaptive_steps_meet_their_tolerance_at_the_rate_of_a_second_order_scheme() {
+    // The 20 m/s torsion release again, now against the exact solution Re(c e^{st}) of the
+    // linearised system (continuous time, not a step map), marched 1 s with adaptive steps.
+    // Controlling the local error (∝ h³) to tol makes the global error ∝ tol^(2/3): a factor
+    // 100^(2/3) = 21.5 from tol = 1e-9 to 1e-11, with the step count ∝ tol^(-1/3) (4.6).
+    // Measured, of the amplitude (1e-6 in scaled units, so tol = 1e-9 is 1e-3 of it per step):
+    // 0.24 and 0.0128 (ratio 18.6), 64 and 260 steps (ratio 4.1); 0.055 at 1e-10, 0.0029 at
+    // 1e-12. The watched unknown is the mode's largest differential one; the control is on
+    // the element displacements and rotations.
+    let run = |tol: f64| {
+        let params = TransientParams {
+            dt: 1e-3,
+            adaptive: Some(StepControl {
+                tolerance: tol,
+                duration: 1.0,
+                dt_min: 1e-6,
+                dt_max: 0.05,
+            }),
+            ..Default::default()
+        };
+        let (s, c, h, report) = release_timed(
+            &SystemOptions::default(),
+            20.0,
+            Complex64::new(-0.93, 28.2),
+            &params,
+        );
+        assert!(report.failure.is_none(), "{report:?}");
+        let end = h.last().unwrap().0;
+        assert!(
+            (end - 1.0).abs() < 1e-12,
+            "the march ends at its duration: {end}"
+        );
+        let error = h
+            .iter()
+            .map(|(t, y)| (y - (c * (s * t).exp()).re).abs())
+            .fold(0.0_f64, f64::max)
+            / c.norm();
+        (error, report.steps)
+    };
+    let (coarse, coarse_steps) = run(1e-9);
+    let (fine, fine_steps) = run(1e-11);
+    assert!(coarse < 0.5, "{coarse}");
+    let ratio = coarse / fine;
+    assert!((10.0..45.0).contains(&ratio), "{coarse} {fine}: {ratio}");
+    let steps = fine_steps as f64 / coarse_steps as f64;
+    assert!((3.0..10.0).contains(&steps), "{coarse_steps} {fine_steps}");
+}
+
+#[test]
+fn a_march_saved_and_restarted_continues_exactly() {
+    // 100 steps, the march state written to JSON and read back, 100 more: the same states, to
+    // the last bit, as 200 steps in one go (generalised-α carries its rates in the state).
+    let model = wing(&["flight.speed=20"]);
+    let system = System::new(&model).unwrap();
+    let x0 = static_solve::solve(&system, &SteadyParams::default(), None)
+        .unwrap()
+        .x;
+    let ms = flexwing::modes::modes(&system, &x0, 2).unwrap();
+    let start = flexwing::transient::release_along(&system, &x0, &ms[1].vector, 0.01).unwrap();
+    let march = Transient::new(&system).unwrap();
+    let params = |steps| TransientParams {
+        steps,
+        ..Default::default()
+    };
+    let mut whole = MarchState::start(0.0, start.clone());
+    let mut straight = Vec::new();
+    march
+        .run_from(&mut whole, &params(200), &mut |t, x| {
+            straight.push((t, x.to_vec()));
+            true
+        })
+        .unwrap();
+    let mut first = MarchState::start(0.0, start);
+    march
+        .run_from(&mut first, &params(100), &mut |_, _| true)
+        .unwrap();
+    // JSON numbers read back to the same bits (serde_json's float_roundtrip feature).
+    let saved = serde_json::to_string(&first).unwrap();
+    let mut resumed: MarchState = serde_json::from_str(&saved).unwrap();
+    assert!(resumed == first, "the saved march reads back unchanged");
+    let mut continued = Vec::new();
+    march
+        .run_from(&mut resumed, &params(100), &mut |t, x| {
+            continued.push((t, x.to_vec()));
+            true
+        })
+        .unwrap();
+    assert_eq!(continued.len(), 101);
+    assert!(
+        continued[..] == straight[100..],
+        "the restarted history is the straight one"
+    );
+    assert!(resumed == whole, "and so is its end state");
 }

@@ -86,8 +86,17 @@ pub struct FlightMode {
     bank_dominant: bool,
 }
 
-/// Roots with |s| below this are neutral (translations and heading) [rad/s].
-pub const NEUTRAL_ROOT: f64 = 1e-5;
+/// Roots with |s| below this are neutral (translations and heading) [rad/s]. The zero root is
+/// defective (heading in a Jordan chain with the side translation), so the Krylov search returns
+/// it split into a pair ±δ with δ of the order of the square root of its backward error: up to
+/// 2.7e-5 rad/s measured on the stiffened (x5) aircraft at 27.5-30 m/s, where a threshold of
+/// 1e-5 called that split root the spiral (and Fig. 13 drew it). A physical root below 1e-4
+/// rad/s has a time constant above 2.8 hours: neutral for any flight.
+pub const NEUTRAL_ROOT: f64 = 1e-4;
+
+/// Two neutral eigenvectors are the same motion when the second is within this (relative) of
+/// the span of the first: the two halves of the split Jordan pair differ by about δ/U.
+const NEUTRAL_INDEPENDENCE: f64 = 1e-3;
 
 /// Rigid share above which a root is a flight-dynamics root.
 pub const RIGID_SHARE: f64 = 0.5;
@@ -388,7 +397,7 @@ pub fn flight_modes(
             }
         }
         let norm = v.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
-        if norm <= 1e-6 * norm0 {
+        if norm <= NEUTRAL_INDEPENDENCE * norm0 {
             return false;
         }
         basis.push(v.into_iter().map(|c| c / norm).collect());

@@ -11,6 +11,7 @@ use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::matrix_free::LinOp;
 use faer::prelude::*;
 use faer::sparse::SparseColMat;
+use faer::traits::ComplexField;
 use num_complex::Complex64;
 
 use crate::error::SolveError;
@@ -123,25 +124,44 @@ impl Pencil {
 
     /// Sparse LU of A + shift B (complex).
     fn shifted_lu(&self, shift: Complex64) -> Result<Factorization<Complex64>, SolveError> {
-        let st = &self.structure;
         let vals: Vec<Complex64> = self
             .a_vals
             .iter()
             .map(|&v| Complex64::new(v, 0.0))
             .chain(self.b_vals.iter().map(|&v| shift * v))
             .collect();
-        let lu = st.shifted.factor(&vals).map_err(|e| {
+        self.factor_shifted(vals, shift)
+    }
+
+    /// Sparse LU of A + shift B in real arithmetic, for a real shift.
+    fn shifted_lu_real(&self, shift: f64) -> Result<Factorization<f64>, SolveError> {
+        let vals: Vec<f64> = self
+            .a_vals
+            .iter()
+            .copied()
+            .chain(self.b_vals.iter().map(|&v| shift * v))
+            .collect();
+        self.factor_shifted(vals, Complex64::new(shift, 0.0))
+    }
+
+    /// Factor the union-pattern values of A + shift B; a (numerically) singular matrix is an
+    /// error.
+    fn factor_shifted<T: faer::traits::ComplexField>(
+        &self,
+        vals: Vec<T>,
+        shift: Complex64,
+    ) -> Result<Factorization<T>, SolveError> {
+        let lu = self.structure.shifted.factor(&vals).map_err(|e| {
             SolveError::Eigen(format!(
                 "the shifted matrix A + sB at s = {shift} is singular ({e})"
             ))
         })?;
         // faer may factor a numerically singular matrix without complaint and produce NaN in
         // the solves: probe once so a singular shift is an error, never a Krylov run on NaN.
-        let mut probe = Mat::<Complex64>::from_fn(self.n(), 1, |i, _| {
-            Complex64::new(1.0 + (i % 7) as f64, 0.0)
-        });
+        let mut probe =
+            Mat::<T>::from_fn(self.n(), 1, |i, _| T::from_f64_impl(1.0 + (i % 7) as f64));
         lu.solve_in_place(probe.as_mut());
-        if (0..self.n()).any(|i| !probe[(i, 0)].re.is_finite() || !probe[(i, 0)].im.is_finite()) {
+        if (0..self.n()).any(|i| !T::is_finite_impl(&probe[(i, 0)])) {
             return Err(SolveError::Eigen(format!(
                 "the shifted matrix A + sB at s = {shift} is singular"
             )));
@@ -170,14 +190,16 @@ impl Eigenpair {
     }
 }
 
+/// The shift-invert operator (A + σB)^-1 (-B), in complex arithmetic for a complex shift and in
+/// real arithmetic for a real one.
 #[derive(Debug)]
-struct ShiftInvert {
-    lu: Factorization<Complex64>,
-    b: SparseColMat<usize, Complex64>,
+struct ShiftInvert<T: ComplexField> {
+    lu: Factorization<T>,
+    b: SparseColMat<usize, T>,
     n: usize,
 }
 
-impl LinOp<Complex64> for ShiftInvert {
+impl<T: ComplexField> LinOp<T> for ShiftInvert<T> {
     fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
         StackReq::EMPTY
     }
@@ -187,39 +209,27 @@ impl LinOp<Complex64> for ShiftInvert {
     fn ncols(&self) -> usize {
         self.n
     }
-    fn apply(
-        &self,
-        mut out: MatMut<'_, Complex64>,
-        rhs: MatRef<'_, Complex64>,
-        par: Par,
-        _stack: &mut MemStack,
-    ) {
+    fn apply(&self, mut out: MatMut<'_, T>, rhs: MatRef<'_, T>, par: Par, _stack: &mut MemStack) {
         // out = (A + sigma B)^-1 (-B rhs)
         faer::sparse::linalg::matmul::sparse_dense_matmul(
             out.rb_mut(),
             faer::Accum::Replace,
             self.b.as_ref(),
             rhs,
-            Complex64::new(-1.0, 0.0),
+            T::from_f64_impl(-1.0),
             par,
         );
         self.lu.solve_in_place(out);
     }
-    fn conj_apply(
-        &self,
-        out: MatMut<'_, Complex64>,
-        rhs: MatRef<'_, Complex64>,
-        par: Par,
-        stack: &mut MemStack,
-    ) {
+    fn conj_apply(&self, out: MatMut<'_, T>, rhs: MatRef<'_, T>, par: Par, stack: &mut MemStack) {
         // Only used by some Krylov variants; the conjugate operator of a complex shift.
-        let rc = rhs.conjugate().to_owned();
-        let mut tmp = Mat::<Complex64>::zeros(out.nrows(), out.ncols());
+        let rc = Mat::<T>::from_fn(rhs.nrows(), rhs.ncols(), |i, j| T::conj_impl(&rhs[(i, j)]));
+        let mut tmp = Mat::<T>::zeros(out.nrows(), out.ncols());
         self.apply(tmp.as_mut(), rc.as_ref(), par, stack);
         let mut out = out;
         for j in 0..tmp.ncols() {
             for i in 0..tmp.nrows() {
-                out[(i, j)] = tmp[(i, j)].conj();
+                out[(i, j)] = T::conj_impl(&tmp[(i, j)]);
             }
         }
     }
@@ -308,6 +318,85 @@ fn parallel(u: &[Complex64], v: &[Complex64]) -> f64 {
     }
 }
 
+/// One Krylov-Schur search on a shift-invert operator, whatever its scalar type.
+trait KrylovSearch {
+    /// The converged Ritz values mu (eigenvalues of the operator) and their vectors (columns),
+    /// from a subspace of at most `max_dim`, with the start vector of `attempt`.
+    fn search(
+        &self,
+        count: usize,
+        max_dim: usize,
+        attempt: usize,
+    ) -> (Vec<Complex64>, Mat<Complex64>);
+}
+
+/// The two scalar types of the shift-invert search.
+trait KrylovScalar: ComplexField<Real = f64> {
+    /// The start-vector entry: itself for a complex scalar, its real part for a real one.
+    fn from_c64(c: Complex64) -> Self;
+}
+
+impl KrylovScalar for f64 {
+    fn from_c64(c: Complex64) -> Self {
+        c.re
+    }
+}
+
+impl KrylovScalar for Complex64 {
+    fn from_c64(c: Complex64) -> Self {
+        c
+    }
+}
+
+impl<T: KrylovScalar> KrylovSearch for ShiftInvert<T> {
+    fn search(
+        &self,
+        count: usize,
+        max_dim: usize,
+        attempt: usize,
+    ) -> (Vec<Complex64>, Mat<Complex64>) {
+        let n = self.n;
+        let par = Par::Seq;
+        let params = faer::matrix_free::eigen::PartialEigenParams {
+            max_dim,
+            ..Default::default()
+        };
+        let mut vecs = Mat::<Complex64>::zeros(n, count);
+        let mut vals = vec![Complex64::new(0.0, 0.0); count];
+        // Deterministic, generic start vectors, different for each attempt (the imaginary part
+        // is dropped by a real operator).
+        let v0 = Col::<T>::from_fn(n, |i| {
+            let k = (i * (7919 + 104_729 * attempt)) % 97;
+            T::from_c64(Complex64::new(1.0 + k as f64 / 97.0, 0.1 * attempt as f64))
+        });
+        let mut mem = MemBuffer::new(faer::matrix_free::eigen::partial_eigen_scratch(
+            self, count, par, params,
+        ));
+        let info = faer::matrix_free::eigen::partial_eigen(
+            vecs.as_mut(),
+            &mut vals,
+            self,
+            v0.as_ref(),
+            1e-12,
+            par,
+            MemStack::new(&mut mem),
+            params,
+        );
+        vals.truncate(info.n_converged_eigen.min(count));
+        (vals, vecs)
+    }
+}
+
+impl Pencil {
+    fn shift_invert<T: ComplexField>(
+        &self,
+        lu: Factorization<T>,
+        b: SparseColMat<usize, T>,
+    ) -> ShiftInvert<T> {
+        ShiftInvert { lu, b, n: self.n() }
+    }
+}
+
 /// The `count` eigenvalues of the pencil nearest the (complex) shift, by shift-invert Krylov-Schur.
 ///
 /// Every pair returned has passed a residual check ([`MAX_RELATIVE_RESIDUAL`]): faer's
@@ -325,54 +414,45 @@ pub fn eigen_near(
     let count = count.min(n.saturating_sub(2)).max(1);
     // A root exactly at the shift makes A + shift B singular (shift 0 on a free-flying model,
     // whose translations are null vectors of A): factor just beside it instead.
-    let (lu, used) = match pencil.shifted_lu(shift) {
-        Ok(lu) => (lu, shift),
-        Err(e) => {
-            let beside = shift + Complex64::new(-1e-3 * (1.0 + shift.norm()), 0.0);
-            match pencil.shifted_lu(beside) {
-                Ok(lu) => (lu, beside),
+    let beside = shift + Complex64::new(-1e-3 * (1.0 + shift.norm()), 0.0);
+    // A real shift keeps the operator real: real Krylov-Schur costs a quarter of the complex one
+    // and returns the conjugate pairs exactly conjugate.
+    let (krylov, used): (Box<dyn KrylovSearch>, Complex64) = if shift.im == 0.0 {
+        match pencil.shifted_lu_real(shift.re) {
+            Ok(lu) => (Box::new(pencil.shift_invert(lu, pencil.b.clone())), shift),
+            Err(e) => match pencil.shifted_lu_real(beside.re) {
+                Ok(lu) => (Box::new(pencil.shift_invert(lu, pencil.b.clone())), beside),
                 Err(_) => return Err(e),
-            }
+            },
+        }
+    } else {
+        match pencil.shifted_lu(shift) {
+            Ok(lu) => (
+                Box::new(pencil.shift_invert(lu, pencil.b_complex.clone())),
+                shift,
+            ),
+            Err(e) => match pencil.shifted_lu(beside) {
+                Ok(lu) => (
+                    Box::new(pencil.shift_invert(lu, pencil.b_complex.clone())),
+                    beside,
+                ),
+                Err(_) => return Err(e),
+            },
         }
     };
-    let b = pencil.b_complex.clone();
-    let op = ShiftInvert { lu, b, n };
-    let par = Par::Seq;
     let mut found: Vec<Eigenpair> = Vec::new();
     let mut rejected = 0;
     for attempt in 0..3usize {
         // Pairs of earlier attempts; one attempt never returns the same pair twice, so only these
         // can be duplicates (a double root keeps both of its vectors).
         let earlier = found.len();
-        let params = faer::matrix_free::eigen::PartialEigenParams {
-            max_dim: ((2 * count + 20) << attempt).min(n),
-            ..Default::default()
-        };
-        let mut vecs = Mat::<Complex64>::zeros(n, count);
-        let mut vals = vec![Complex64::new(0.0, 0.0); count];
-        // Deterministic, generic start vectors, different for each attempt.
-        let v0 = Col::<Complex64>::from_fn(n, |i| {
-            let k = (i * (7919 + 104_729 * attempt)) % 97;
-            Complex64::new(1.0 + k as f64 / 97.0, 0.1 * attempt as f64)
-        });
-        let mut mem = MemBuffer::new(faer::matrix_free::eigen::partial_eigen_scratch(
-            &op, count, par, params,
-        ));
-        let info = faer::matrix_free::eigen::partial_eigen(
-            vecs.as_mut(),
-            &mut vals,
-            &op,
-            v0.as_ref(),
-            1e-12,
-            par,
-            MemStack::new(&mut mem),
-            params,
-        );
-        for k in 0..info.n_converged_eigen.min(count) {
-            if vals[k].norm() == 0.0 {
+        let max_dim = ((2 * count + 20) << attempt).min(n);
+        let (vals, vecs) = krylov.search(count, max_dim, attempt);
+        for (k, &mu) in vals.iter().enumerate() {
+            if mu.norm() == 0.0 {
                 continue;
             }
-            let value = used + Complex64::new(1.0, 0.0) / vals[k];
+            let value = used + Complex64::new(1.0, 0.0) / mu;
             let vector: Vec<Complex64> = (0..n).map(|i| vecs[(i, k)]).collect();
             if pencil.relative_residual(value, &vector) > MAX_RELATIVE_RESIDUAL {
                 rejected += 1;

@@ -27,20 +27,25 @@ pub struct TransientParams {
     pub steps: usize,
     /// Newton settings of every step.
     pub newton: NewtonParams,
-    /// The step formula. Default: the midpoint rule of §8.
+    /// The step formula. Default: [`DEFAULT_SCHEME`].
     pub scheme: Scheme,
+    /// Adaptive step control: with it the march covers its duration with steps chosen for its
+    /// tolerance (`dt` is the first step, `steps` is ignored). None: `steps` steps of `dt`.
+    pub adaptive: Option<StepControl>,
 }
 
 impl Default for TransientParams {
-    /// BDF2 by default: the midpoint rule can grow spuriously on deformed models with rigid EA
-    /// (issue 8: 25 m/s on the shipped wing, a decaying mode grown 4.6x after 4595 steps, then
-    /// a failed step), BDF2 is second order too and damps only what the step does not resolve.
+    /// Generalised-α by default ([`DEFAULT_SCHEME`]): the midpoint rule can grow spuriously on
+    /// deformed models with rigid EA (issue 8: 25 m/s on the shipped wing, a decaying mode grown
+    /// 4.6x after 4595 steps, then a failed step); generalised-α is second order, damps the
+    /// unresolved frequencies, and damps resolved modes less than BDF2 (docs/theory-notes.md).
     fn default() -> Self {
         Self {
             dt: 0.005,
             steps: 400,
             newton: NewtonParams::default(),
-            scheme: Scheme::Bdf2,
+            scheme: DEFAULT_SCHEME,
+            adaptive: None,
         }
     }
 }
@@ -102,6 +107,74 @@ pub enum Scheme {
     /// L-stable: numerical damping about ω⁴Δt³/4 per unit time, strong only for ωΔt of order 1.
     /// Algebraic unknowns are end-of-step values.
     Bdf2,
+    /// Generalised-α for first-order systems (Jansen, Whiting & Hulbert, CMAME 190, 2000): the
+    /// residual at x_n + α_f (x_{n+1} − x_n) with rates ẋ_n + α_m (ẋ_{n+1} − ẋ_n), and
+    /// x_{n+1} = x_n + Δt ((1 − γ) ẋ_n + γ ẋ_{n+1}), where α_m = (3 − ρ∞)/(2(1 + ρ∞)),
+    /// α_f = 1/(1 + ρ∞), γ = 1/2 + α_m − α_f. Second order and A-stable for every ρ∞ in [0, 1];
+    /// ρ∞ is the spectral radius of the step at ωΔt → ∞ (1: the midpoint rule, no damping; 0:
+    /// the highest frequencies removed in one step), and the damping of resolved modes is third
+    /// order in ωΔt. Algebraic unknowns take their value at t_n + α_f Δt, as with `Theta`. The
+    /// rates ẋ_n are carried by the march ([`MarchState::rate`]); a first step without them is a
+    /// midpoint step. docs/theory-notes.md says why this is the default.
+    GeneralizedAlpha {
+        /// Spectral radius at infinite frequency, in [0, 1].
+        rho_inf: f64,
+    },
+}
+
+/// The default scheme: generalised-α with ρ∞ = [`DEFAULT_RHO_INF`].
+pub const DEFAULT_SCHEME: Scheme = Scheme::GeneralizedAlpha {
+    rho_inf: DEFAULT_RHO_INF,
+};
+
+/// Default ρ∞ of the generalised-α scheme (docs/theory-notes.md, time marching).
+pub const DEFAULT_RHO_INF: f64 = 0.8;
+
+impl Scheme {
+    /// The generalised-α parameters (α_m, α_f, γ) of a spectral radius ρ∞.
+    pub fn alpha_parameters(rho_inf: f64) -> (f64, f64, f64) {
+        let alpha_m = (3.0 - rho_inf) / (2.0 * (1.0 + rho_inf));
+        let alpha_f = 1.0 / (1.0 + rho_inf);
+        (alpha_m, alpha_f, 0.5 + alpha_m - alpha_f)
+    }
+
+    /// Where in the step [0, 1] the residual is enforced (and the algebraic unknowns live).
+    pub fn enforced_at(&self) -> f64 {
+        match *self {
+            Scheme::Theta(theta) => theta,
+            Scheme::Bdf2 => 1.0,
+            Scheme::GeneralizedAlpha { rho_inf } => Self::alpha_parameters(rho_inf).1,
+        }
+    }
+}
+
+/// Everything a march needs to take its next step: the time, the state, and the history the
+/// multistep and generalised-α schemes use. Serialisable: a march saved to a file restarts
+/// exactly where it stopped ([`Transient::run_from`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MarchState {
+    /// Time of `state` [s] (the inputs' time).
+    pub time: f64,
+    /// The state (differential unknowns at `time`, algebraic ones where the last step enforced
+    /// the residual).
+    pub state: Vec<f64>,
+    /// The state one step earlier and that step's length, for BDF2 (None at the start).
+    pub previous: Option<(Vec<f64>, f64)>,
+    /// The rates of the differential unknowns at `time` (zero for algebraic ones), for
+    /// generalised-α (None at the start).
+    pub rate: Option<Vec<f64>>,
+}
+
+impl MarchState {
+    /// The start of a march from a consistent state at `time`, without history.
+    pub fn start(time: f64, state: Vec<f64>) -> Self {
+        Self {
+            time,
+            state,
+            previous: None,
+            rate: None,
+        }
+    }
 }
 
 /// How a march ended. The states already computed are kept either way.
@@ -115,6 +188,8 @@ pub struct TransientReport {
     pub failure: Option<(usize, SolveError)>,
     /// Steps whose Newton solve ended at the round-off floor ([`crate::newton::NewtonReport`]).
     pub steps_at_roundoff: usize,
+    /// Adaptive steps rejected (error above the tolerance, or Newton failed) and retried shorter.
+    pub rejected_steps: usize,
 }
 
 /// Which unknowns of a system are differential (their rate appears in the residual).
@@ -255,21 +330,24 @@ impl Problem for StepProblem<'_> {
     }
 }
 
-/// A positive, finite time step and θ in [1/2, 1].
+/// A positive, finite time step, θ in [1/2, 1] and ρ∞ in [0, 1].
 fn check_step(dt: f64, scheme: Scheme) -> Result<(), SolveError> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(SolveError::BadInput(format!(
             "time step dt must be positive and finite (got {dt})"
         )));
     }
-    if let Scheme::Theta(theta) = scheme {
-        if !(0.5..=1.0).contains(&theta) {
-            return Err(SolveError::BadInput(format!(
-                "theta must be between 0.5 and 1 (got {theta})"
-            )));
+    match scheme {
+        Scheme::Theta(theta) if !(0.5..=1.0).contains(&theta) => Err(SolveError::BadInput(
+            format!("theta must be between 0.5 and 1 (got {theta})"),
+        )),
+        Scheme::GeneralizedAlpha { rho_inf } if !(0.0..=1.0).contains(&rho_inf) => {
+            Err(SolveError::BadInput(format!(
+                "the generalised-alpha rho_inf must be between 0 and 1 (got {rho_inf})"
+            )))
         }
+        _ => Ok(()),
     }
-    Ok(())
 }
 
 /// A time-marching solver for one system: the step's symbolic analysis is done once. Owns its
@@ -280,6 +358,12 @@ pub struct Transient {
     /// Inputs of the march; their time is the start time, advanced step by step.
     inputs: Inputs,
     differential: Vec<bool>,
+    /// The unknowns whose local error the adaptive steps control: the element displacements
+    /// and rotations (the configuration). Along a rigid (inextensible) axis the momenta carry
+    /// impulses at a start (a release is consistent with the constraint only to first order in
+    /// its amplitude, and the momentum jump that restores it grows as 1/Δt), and the inflow
+    /// states follow the accelerations; neither is an error a shorter step could reduce.
+    error_controlled: Vec<bool>,
     pattern: Vec<(usize, usize)>,
     structure: SparseStructure,
 }
@@ -300,10 +384,19 @@ impl Transient {
             .copied()
             .collect();
         let structure = SparseStructure::new(system.len(), &pattern)?;
+        let differential = differential_unknowns(system);
+        let mut error_controlled = vec![false; system.len()];
+        for e in 0..system.n_elements() {
+            let block = system.layout().element(e);
+            for i in (block.u()..block.u() + 3).chain(block.theta()..block.theta() + 3) {
+                error_controlled[i] = differential[i];
+            }
+        }
         Ok(Self {
             system: system.clone(),
             inputs: inputs.clone(),
-            differential: differential_unknowns(system),
+            error_controlled,
+            differential,
             pattern,
             structure,
         })
@@ -318,10 +411,11 @@ impl Transient {
     /// values, algebraic ones their values where the scheme enforces the residual. `previous` (the
     /// state one step earlier, if known) gives the Newton guess q_{n+1} = 2 q_n − q_{n−1}, and is
     /// what BDF2 needs (without it, the step is backward Euler); BDF2 assumes the previous step
-    /// had the same `dt`. `time` is the time at the start of the step. After the step, rotation
-    /// parameters past [`crate::rotation::CHART_SWITCH`] are in their other chart
-    /// ([`System::switch_charts`]); `previous` may be in other charts than `state`, the step
-    /// aligns a copy of it ([`System::align_charts`]).
+    /// had the same `dt`. Generalised-α has no rates here, so its step is a midpoint step: march
+    /// with [`Transient::advance`] to keep them. `time` is the time at the start of the step.
+    /// After the step, rotation parameters past [`crate::rotation::CHART_SWITCH`] are in their
+    /// other chart ([`System::switch_charts`]); `previous` may be in other charts than `state`,
+    /// the step aligns a copy of it ([`System::align_charts`]).
     pub fn step(
         &self,
         time: f64,
@@ -340,21 +434,62 @@ impl Transient {
                 previous.map(<[f64]>::len)
             )));
         }
+        let mut march = MarchState {
+            time,
+            state: state.to_vec(),
+            previous: previous.map(|p| (p.to_vec(), dt)),
+            rate: None,
+        };
+        let report = self.advance(&mut march, dt, scheme, newton)?;
+        state.copy_from_slice(&march.state);
+        Ok(report)
+    }
+
+    /// One step of length `dt` of a march (theory.md §8 with the scheme's formulas): `march`
+    /// moves to its time + dt, with its history (previous state, rates) updated for the next
+    /// step. On error `march` is unchanged. Rotation charts as in [`Transient::step`].
+    pub fn advance(
+        &self,
+        march: &mut MarchState,
+        dt: f64,
+        scheme: Scheme,
+        newton: &NewtonParams,
+    ) -> Result<crate::newton::NewtonReport, SolveError> {
+        let n = self.system.len();
+        let bad_rate = march.rate.as_ref().is_some_and(|r| r.len() != n);
+        if march.state.len() != n
+            || march.previous.as_ref().is_some_and(|(p, _)| p.len() != n)
+            || bad_rate
+        {
+            return Err(SolveError::BadInput(format!(
+                "the march state needs {n} entries in its state, previous state and rates"
+            )));
+        }
         check_step(dt, scheme)?;
-        let aligned = previous.map(|p| {
-            let mut p = p.to_vec();
+        let state = &march.state;
+        let aligned = march.previous.as_ref().map(|(p, h)| {
+            let mut p = p.clone();
             self.system.align_charts(&mut p, state);
-            p
+            (p, *h)
         });
-        let previous = aligned.as_deref();
+        // Generalised-α without rates starts with two backward-Euler steps: the first absorbs
+        // the inconsistency of a released state (a finite release along a linear mode violates
+        // rigid constraints at second order, and the positions jump back in the first step),
+        // the second gives rates of the consistent motion. Without history the step keeps no
+        // rates, so that the next one is the second backward-Euler step.
+        let starting = matches!(scheme, Scheme::GeneralizedAlpha { .. }) && march.rate.is_none();
+        let scheme = if starting { Scheme::Theta(1.0) } else { scheme };
+        let keep_rates = !(starting && march.previous.is_none());
         let (mut ax, mut bx, mut cx, mut dx) =
             (vec![1.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for i in (0..n).filter(|&i| self.differential[i]) {
             let q = state[i];
-            match (scheme, previous) {
-                (Scheme::Bdf2, Some(p)) => {
-                    cx[i] = 1.5 / dt;
-                    dx[i] = (-4.0 * q + p[i]) / (2.0 * dt);
+            match (scheme, &aligned) {
+                (Scheme::Bdf2, Some((p, h))) => {
+                    // Variable-step BDF2, ω = Δt_n / Δt_{n−1}.
+                    let w = dt / h;
+                    cx[i] = (1.0 + 2.0 * w) / ((1.0 + w) * dt);
+                    dx[i] = (-(1.0 + w) * q + w * w / (1.0 + w) * p[i]) / dt;
                 }
                 (Scheme::Bdf2, None) => {
                     cx[i] = 1.0 / dt;
@@ -366,13 +501,16 @@ impl Transient {
                     cx[i] = 1.0 / dt;
                     dx[i] = -q / dt;
                 }
+                (Scheme::GeneralizedAlpha { rho_inf }, _) => {
+                    let v = march.rate.as_ref().map_or(0.0, |r| r[i]);
+                    let (am, af, gamma) = Scheme::alpha_parameters(rho_inf);
+                    ax[i] = af;
+                    bx[i] = (1.0 - af) * q;
+                    cx[i] = am / (gamma * dt);
+                    dx[i] = (1.0 - am) * v - am * (q + dt * (1.0 - gamma) * v) / (gamma * dt);
+                }
             }
         }
-        // Where the residual is enforced: t_n + θΔt, or t_{n+1} for BDF2.
-        let at = match scheme {
-            Scheme::Theta(theta) => time + theta * dt,
-            Scheme::Bdf2 => time + dt,
-        };
         let problem = StepProblem {
             system: &self.system,
             ax,
@@ -380,28 +518,60 @@ impl Transient {
             cx,
             dx,
             inputs: Inputs {
-                time: at,
+                time: march.time + scheme.enforced_at() * dt,
                 ..self.inputs.clone()
             },
             n_a: self.system.pattern_a().len(),
             pattern: &self.pattern,
             scratch: Default::default(),
         };
-        let mut y: Vec<f64> = match previous {
-            Some(p) => state
-                .iter()
-                .zip(p)
-                .zip(&self.differential)
-                .map(|((s, p), &d)| if d { 2.0 * s - p } else { *s })
-                .collect(),
-            None => state.to_vec(),
-        };
+        // Newton's guess: the rate extrapolation q_n + Δt ẋ_n, or the linear one from the
+        // previous state, or the state itself.
+        let mut y: Vec<f64> = (0..n)
+            .map(|i| {
+                let q = state[i];
+                if !self.differential[i] {
+                    return q;
+                }
+                match (&march.rate, &aligned) {
+                    (Some(r), _) => q + dt * r[i],
+                    (None, Some((p, h))) => q + (q - p[i]) * dt / h,
+                    (None, None) => q,
+                }
+            })
+            .collect();
         // The charts of the rotation parameters stay those of `state` during the step, so that
         // q_{n+1} − q_n is a difference in one chart; they switch after it (§1.3).
         let report = newton::solve(&problem, &self.structure, &mut y, newton)?;
         self.system.check_chord_correction(&y)?;
-        state.copy_from_slice(&y);
-        self.system.switch_charts(state);
+        // The rates at the end of the step, for the next generalised-α step (and a restart).
+        let rate: Vec<f64> = (0..n)
+            .map(|i| {
+                if !self.differential[i] {
+                    return 0.0;
+                }
+                let q = state[i];
+                match scheme {
+                    Scheme::GeneralizedAlpha { rho_inf } => {
+                        let v = march.rate.as_ref().map_or(0.0, |r| r[i]);
+                        let gamma = Scheme::alpha_parameters(rho_inf).2;
+                        (y[i] - q - dt * (1.0 - gamma) * v) / (gamma * dt)
+                    }
+                    // BDF2's end rate; for θ-steps the step's own (mid-step) rate.
+                    Scheme::Bdf2 => problem.cx[i] * y[i] + problem.dx[i],
+                    Scheme::Theta(_) => (y[i] - q) / dt,
+                }
+            })
+            .collect();
+        let before = std::mem::replace(&mut march.state, y);
+        let mut rate = rate;
+        // Switch charts after the step; the rates of a switched parameter follow its chart (the
+        // previous state is aligned at the next step).
+        self.system
+            .switch_charts_with_rates(&mut march.state, &mut rate);
+        march.previous = Some((before, dt));
+        march.rate = keep_rates.then_some(rate);
+        march.time += dt;
         Ok(report)
     }
 
@@ -419,6 +589,34 @@ impl Transient {
         params: &TransientParams,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<TransientReport, SolveError> {
+        if x0.len() != self.system.len() {
+            return Err(SolveError::BadInput(format!(
+                "the initial state has {} entries but the system has {} unknowns",
+                x0.len(),
+                self.system.len()
+            )));
+        }
+        let mut march = MarchState::start(self.inputs.time, x0.to_vec());
+        self.run_checked_from(&mut march, reference, rate, params, observe)
+    }
+
+    /// [`Transient::run_checked`] continuing a march ([`Transient::run_from`]); the growth bound
+    /// starts from the amplitude of `march` at its time.
+    pub fn run_checked_from(
+        &self,
+        march: &mut MarchState,
+        reference: &[f64],
+        rate: f64,
+        params: &TransientParams,
+        observe: &mut dyn FnMut(f64, &[f64]),
+    ) -> Result<TransientReport, SolveError> {
+        if march.state.len() != self.system.len() {
+            return Err(SolveError::BadInput(format!(
+                "the march state has {} entries but the system has {} unknowns",
+                march.state.len(),
+                self.system.len()
+            )));
+        }
         if reference.len() != self.system.len() || !rate.is_finite() {
             return Err(SolveError::BadInput(format!(
                 "the reference state needs {} entries (got {}) and a finite growth rate (got {rate})",
@@ -427,12 +625,13 @@ impl Transient {
             )));
         }
         let reference = centre_displacements(&self.system, reference);
-        let a0 = amplitude_about(&self.system, x0, &reference);
+        let a0 = amplitude_about(&self.system, &march.state, &reference);
+        let since = march.time - self.inputs.time;
         let mut broken: Option<(f64, SolveError)> = None;
-        let mut report = self.run_until(x0, params, &mut |t, x| {
+        let mut report = self.run_from(march, params, &mut |t, x| {
             observe(t, x);
             let amplitude = amplitude_about(&self.system, x, &reference);
-            let bound = SPURIOUS_GROWTH_FACTOR * a0 * (rate.max(0.0) * t).exp();
+            let bound = SPURIOUS_GROWTH_FACTOR * a0 * (rate.max(0.0) * (t - since)).exp();
             if a0 > 0.0 && amplitude > bound && broken.is_none() {
                 broken = Some((
                     t,
@@ -484,7 +683,6 @@ impl Transient {
         params: &TransientParams,
         observe: &mut dyn FnMut(f64, &[f64]) -> bool,
     ) -> Result<TransientReport, SolveError> {
-        check_step(params.dt, params.scheme)?;
         if x0.len() != self.system.len() {
             return Err(SolveError::BadInput(format!(
                 "the initial state has {} entries but the system has {} unknowns",
@@ -492,49 +690,208 @@ impl Transient {
                 self.system.len()
             )));
         }
-        let mut state = x0.to_vec();
-        let mut previous: Option<Vec<f64>> = None;
-        let mut iterations = 0;
-        let mut steps_at_roundoff = 0;
-        let _ = observe(0.0, &state);
+        let mut march = MarchState::start(self.inputs.time, x0.to_vec());
+        self.run_from(&mut march, params, observe)
+    }
+
+    /// Continue a march from `march` (a fresh [`MarchState::start`] or one saved by an earlier
+    /// run: the restart is exact), with `params.steps` fixed steps of `params.dt`, or with
+    /// `params.adaptive` over its duration. `observe(t, state)` gets t = time since the inputs'
+    /// time, at the start and after every step, and stops the march by returning false; `march`
+    /// ends at the last completed step. A failed step ends the march and is reported, never
+    /// hidden; the steps before it stand.
+    pub fn run_from(
+        &self,
+        march: &mut MarchState,
+        params: &TransientParams,
+        observe: &mut dyn FnMut(f64, &[f64]) -> bool,
+    ) -> Result<TransientReport, SolveError> {
+        check_step(params.dt, params.scheme)?;
+        if march.state.len() != self.system.len() {
+            return Err(SolveError::BadInput(format!(
+                "the march state has {} entries but the system has {} unknowns",
+                march.state.len(),
+                self.system.len()
+            )));
+        }
+        let mut report = TransientReport {
+            steps: 0,
+            iterations: 0,
+            failure: None,
+            steps_at_roundoff: 0,
+            rejected_steps: 0,
+        };
+        let t0 = self.inputs.time;
+        if !observe(march.time - t0, &march.state) {
+            return Ok(report);
+        }
+        if let Some(control) = &params.adaptive {
+            return self.run_adaptive(march, params, control, report, observe);
+        }
         for k in 0..params.steps {
-            let before = state.clone();
-            match self.step(
-                self.inputs.time + k as f64 * params.dt,
-                &mut state,
-                previous.as_deref(),
-                params.dt,
-                params.scheme,
-                &params.newton,
-            ) {
-                Ok(rep) => {
-                    iterations += rep.iterations;
-                    steps_at_roundoff += usize::from(rep.at_roundoff);
-                }
-                Err(e) => {
-                    return Ok(TransientReport {
-                        steps: k,
-                        iterations,
-                        failure: Some((k + 1, e)),
-                        steps_at_roundoff,
+            // A generalised-α march without history starts with two backward-Euler half steps
+            // ([`Transient::advance`]), observed as one step.
+            let start = matches!(params.scheme, Scheme::GeneralizedAlpha { .. })
+                && march.rate.is_none()
+                && march.previous.is_none();
+            let result = if start {
+                let mut trial = march.clone();
+                let half = 0.5 * params.dt;
+                self.advance(&mut trial, half, params.scheme, &params.newton)
+                    .and_then(|a| {
+                        let b = self.advance(&mut trial, half, params.scheme, &params.newton)?;
+                        Ok(crate::newton::NewtonReport {
+                            iterations: a.iterations + b.iterations,
+                            at_roundoff: a.at_roundoff || b.at_roundoff,
+                            ..b
+                        })
                     })
+                    .inspect(|_| *march = trial)
+            } else {
+                self.advance(march, params.dt, params.scheme, &params.newton)
+            };
+            match result {
+                Ok(rep) => report.count(&rep),
+                Err(e) => {
+                    report.failure = Some((k + 1, e));
+                    return Ok(report);
                 }
             }
-            previous = Some(before);
-            if !observe((k + 1) as f64 * params.dt, &state) {
-                return Ok(TransientReport {
-                    steps: k + 1,
-                    iterations,
-                    failure: None,
-                    steps_at_roundoff,
-                });
+            if !observe(march.time - t0, &march.state) {
+                return Ok(report);
             }
         }
-        Ok(TransientReport {
-            steps: params.steps,
-            iterations,
-            failure: None,
-            steps_at_roundoff,
-        })
+        Ok(report)
+    }
+
+    /// The adaptive march of [`Transient::run_from`]: each step of length h is taken once whole
+    /// and once as two halves; their difference over 2^2 − 1 estimates the local error of the
+    /// halves (Richardson, second-order schemes), which are kept when the error is within the
+    /// tolerance. The next h is h (0.9/err)^(1/3), within [h/5, 2h] and the control's bounds.
+    fn run_adaptive(
+        &self,
+        march: &mut MarchState,
+        params: &TransientParams,
+        control: &StepControl,
+        mut report: TransientReport,
+        observe: &mut dyn FnMut(f64, &[f64]) -> bool,
+    ) -> Result<TransientReport, SolveError> {
+        control.check()?;
+        let t0 = self.inputs.time;
+        let end = march.time + control.duration;
+        let mut h = params.dt.clamp(control.dt_min, control.dt_max);
+        let step = |m: &mut MarchState, h: f64| self.advance(m, h, params.scheme, &params.newton);
+        while march.time < end - 1e-12 * control.duration {
+            let h_now = h.min(end - march.time);
+            let attempt = (|| {
+                let mut whole = march.clone();
+                let r0 = step(&mut whole, h_now)?;
+                let mut half = march.clone();
+                let r1 = step(&mut half, 0.5 * h_now)?;
+                let mid = half.clone();
+                let r2 = step(&mut half, 0.5 * h_now)?;
+                Ok::<_, SolveError>((whole, mid, half, [r0, r1, r2]))
+            })();
+            let (whole, mid, half, reps) = match attempt {
+                Ok(a) => a,
+                Err(e) => {
+                    // A step that does not converge is retried shorter, down to dt_min.
+                    report.rejected_steps += 1;
+                    if h_now <= control.dt_min * (1.0 + 1e-9) {
+                        report.failure = Some((report.steps + 1, e));
+                        return Ok(report);
+                    }
+                    h = (0.25 * h_now).max(control.dt_min);
+                    continue;
+                }
+            };
+            // 2^p − 1: p = 2, or p = 1 for the backward-Euler start of generalised-α.
+            let richardson = if march.rate.is_none()
+                && matches!(params.scheme, Scheme::GeneralizedAlpha { .. })
+            {
+                1.0
+            } else {
+                3.0
+            };
+            let err = self.error_norm(&half.state, &whole.state, control.tolerance) / richardson;
+            let factor = if err > 0.0 {
+                0.9 * err.powf(-1.0 / 3.0)
+            } else {
+                2.0
+            };
+            if err > 1.0 && h_now > control.dt_min * (1.0 + 1e-9) {
+                report.rejected_steps += 1;
+                h = (h_now * factor.clamp(0.2, 0.9)).max(control.dt_min);
+                continue;
+            }
+            for r in &reps[1..] {
+                report.count(r);
+            }
+            report.iterations += reps[0].iterations;
+            *march = mid;
+            if !observe(march.time - t0, &march.state) {
+                return Ok(report);
+            }
+            *march = half;
+            if !observe(march.time - t0, &march.state) {
+                return Ok(report);
+            }
+            h = (h_now * factor.clamp(0.2, 2.0)).clamp(control.dt_min, control.dt_max);
+        }
+        Ok(report)
+    }
+
+    /// max over the error-controlled unknowns ([`Transient::error_controlled`]) of
+    /// |a − b| / (tol max(1, |a|)), in scaled units (§3.8), `b` aligned to the rotation charts
+    /// of `a`.
+    fn error_norm(&self, a: &[f64], b: &[f64], tol: f64) -> f64 {
+        let mut b = b.to_vec();
+        self.system.align_charts(&mut b, a);
+        (0..a.len())
+            .filter(|&i| self.error_controlled[i])
+            .map(|i| (a[i] - b[i]).abs() / (tol * a[i].abs().max(1.0)))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Adaptive time-step control ([`TransientParams::adaptive`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct StepControl {
+    /// Local error allowed per step in each differential unknown, relative to max(1, |x|) in
+    /// the scaled units of theory §3.8.
+    pub tolerance: f64,
+    /// Length of the march [s].
+    pub duration: f64,
+    /// Shortest step [s]: a step that fails or misses the tolerance at this length ends the
+    /// march (failure) or is kept (tolerance).
+    pub dt_min: f64,
+    /// Longest step [s].
+    pub dt_max: f64,
+}
+
+impl StepControl {
+    fn check(&self) -> Result<(), SolveError> {
+        let ok = self.tolerance > 0.0
+            && self.tolerance.is_finite()
+            && self.duration > 0.0
+            && self.duration.is_finite()
+            && self.dt_min > 0.0
+            && self.dt_max >= self.dt_min
+            && self.dt_max.is_finite();
+        if ok {
+            Ok(())
+        } else {
+            Err(SolveError::BadInput(format!(
+                "adaptive steps need a positive tolerance and duration and 0 < dt_min <= dt_max                  (got {self:?})"
+            )))
+        }
+    }
+}
+
+impl TransientReport {
+    fn count(&mut self, step: &crate::newton::NewtonReport) {
+        self.steps += 1;
+        self.iterations += step.iterations;
+        self.steps_at_roundoff += usize::from(step.at_roundoff);
     }
 }

@@ -765,6 +765,26 @@ impl System {
         })
     }
 
+    /// [`System::switch_charts`] for a state with rates (scaled like the state): the rates ċ of
+    /// a switched set become (dc*/dc) ċ, the rates of the same motion in the other chart.
+    pub fn switch_charts_with_rates(&self, x: &mut [f64], rates: &mut [f64]) -> bool {
+        let mut switched = Vec::new();
+        let moved = self.rechart(x, |o, c| {
+            (c.norm() > crate::rotation::CHART_SWITCH).then(|| {
+                switched.push((o, crate::rotation::other_chart_jacobian(&c)));
+                crate::rotation::other_chart(&c)
+            })
+        });
+        let cs = self.layout.column_scale();
+        for (o, jacobian) in switched {
+            let rate = jacobian * Vector3::from_fn(|i, _| rates[o + i] * cs[o + i]);
+            for i in 0..3 {
+                rates[o + i] = rate[i] / cs[o + i];
+            }
+        }
+        moved
+    }
+
     /// Express every set of rotation parameters of `x` in the chart nearer the same set of
     /// `reference` (both scaled states of this system), e.g. the state of the previous time step
     /// in the charts of the current one before rates are formed from their difference. Returns
