@@ -589,6 +589,12 @@ impl Transient {
         params: &TransientParams,
         observe: &mut dyn FnMut(f64, &[f64]),
     ) -> Result<TransientReport, SolveError> {
+        let mut march = self.start(x0)?;
+        self.run_checked_from(&mut march, reference, rate, params, observe)
+    }
+
+    /// A march from the consistent state `x0` at the inputs' time, without history.
+    fn start(&self, x0: &[f64]) -> Result<MarchState, SolveError> {
         if x0.len() != self.system.len() {
             return Err(SolveError::BadInput(format!(
                 "the initial state has {} entries but the system has {} unknowns",
@@ -596,8 +602,7 @@ impl Transient {
                 self.system.len()
             )));
         }
-        let mut march = MarchState::start(self.inputs.time, x0.to_vec());
-        self.run_checked_from(&mut march, reference, rate, params, observe)
+        Ok(MarchState::start(self.inputs.time, x0.to_vec()))
     }
 
     /// [`Transient::run_checked`] continuing a march ([`Transient::run_from`]); the growth bound
@@ -683,14 +688,7 @@ impl Transient {
         params: &TransientParams,
         observe: &mut dyn FnMut(f64, &[f64]) -> bool,
     ) -> Result<TransientReport, SolveError> {
-        if x0.len() != self.system.len() {
-            return Err(SolveError::BadInput(format!(
-                "the initial state has {} entries but the system has {} unknowns",
-                x0.len(),
-                self.system.len()
-            )));
-        }
-        let mut march = MarchState::start(self.inputs.time, x0.to_vec());
+        let mut march = self.start(x0)?;
         self.run_from(&mut march, params, observe)
     }
 
