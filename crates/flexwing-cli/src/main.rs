@@ -170,6 +170,12 @@ pub struct SimulateArgs {
     /// error if a free motion grows faster than its linearised roots allow.
     #[arg(long, default_value = "alpha")]
     pub scheme: String,
+    /// A discrete 1-cos gust: `W0,H` or `W0,H,T0` (peak velocity [m/s], upward along a3;
+    /// gradient length [m], the gust is 2H long; the time its edge reaches the origin of frame a
+    /// [s], default 0.1). The march then starts from the undisturbed steady state (or trim)
+    /// instead of a release.
+    #[arg(long, allow_hyphen_values = true)]
+    pub gust: Option<String>,
     /// Length of the march [s] (default: --steps times --dt).
     #[arg(long)]
     pub time: Option<f64>,

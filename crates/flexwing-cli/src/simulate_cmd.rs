@@ -228,6 +228,29 @@ pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
+/// Parse `--gust W0,H[,T0]` into an upward 1-cos gust.
+fn parse_gust(spec: &str) -> Result<flexwing::gust::Gust> {
+    let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
+    if !(2..=3).contains(&parts.len()) {
+        bail!(
+            "--gust: expected W0,H or W0,H,T0 (peak m/s, gradient length m, start s), got `{spec}`"
+        );
+    }
+    let num_of = |s: &str, what: &str| -> Result<f64> {
+        s.parse::<f64>()
+            .with_context(|| format!("--gust: the {what} `{s}` is not a number"))
+    };
+    let amplitude = num_of(parts[0], "peak velocity")?;
+    let length = num_of(parts[1], "gradient length")?;
+    let start = match parts.get(2) {
+        Some(t) => num_of(t, "start time")?,
+        None => 0.1,
+    };
+    let gust = flexwing::gust::Gust::vertical(amplitude, length, start);
+    gust.check().map_err(|e| anyhow::anyhow!("--gust: {e}"))?;
+    Ok(gust)
+}
+
 /// The number of fixed steps and the length [s] of the march: --time over --dt, or --steps.
 fn march_length(args: &SimulateArgs) -> Result<(usize, f64)> {
     let Some(time) = args.time else {
@@ -295,6 +318,7 @@ fn write_march_state(path: &std::path::Path, state: &MarchState) -> Result<()> {
 pub fn run(args: &SimulateArgs) -> Result<()> {
     check_arguments(args)?;
     let scheme = parse_scheme(&args.scheme)?;
+    let gust = args.gust.as_deref().map(parse_gust).transpose()?;
     // One read of the deck; an enabled [trim] makes it a free-flying aircraft (with a clamped
     // support that is a deck error, which the aircraft path reports).
     let deck = read_deck(&args.deck, BUILTIN_WING)?;
@@ -337,6 +361,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         scheme,
         adaptive,
     };
+    let inputs = flexwing::system::Inputs { gust, ..inputs };
+    // A gust run starts from the undisturbed steady state: the gust is the disturbance.
+    let start = if gust.is_some() { x0.clone() } else { start };
     let march = Transient::at(&system, &inputs)?;
     let mut state = match &args.restart {
         Some(path) => read_march_state(path, system.len(), &inputs)?,
@@ -359,8 +386,28 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let t_start = state.time - inputs.time;
     let dir = out_dir(&args.deck.out, "simulate")?;
     let header = [
-        "time_s", "du1_m", "du2_m", "du3_m", "dtheta1", "dtheta2", "dtheta3",
+        "time_s",
+        "du1_m",
+        "du2_m",
+        "du3_m",
+        "dtheta1",
+        "dtheta2",
+        "dtheta3",
+        "tip_du3_m",
+        "tip_twist_rad",
+        "root_dm2_n_m",
     ];
+    // Besides the watched element: the last element's u3 and rotation about a1 (the tip of a
+    // wing) and the first element's bending moment M2 (B, the root of a wing), from the steady
+    // state.
+    let tip = system.n_elements() - 1;
+    let twist_of =
+        |x: &[f64]| flexwing::rotation::rotation_vector(&system.element_state(x, tip).theta)[0];
+    let (tip0, twist0, root0) = (
+        system.element_state(&x0, tip).u[2],
+        twist_of(&x0),
+        system.element_state(&x0, 0).moment[1],
+    );
     // The history goes to disk as it is computed; memory keeps one peak value per step and at
     // most MAX_PLOT_POINTS rows for the plot.
     let mut csv = table::CsvStream::create(&dir.join("history.csv"), &header)?;
@@ -369,11 +416,22 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let mut peaks: Vec<f64> = Vec::new();
     let mut write_error: Option<anyhow::Error> = None;
     let e0 = system.element_state(&x0, watch);
-    let report = march.run_checked_from(&mut state, &x0, rate, &params, &mut |t, x| {
+    let mut observe = |t: f64, x: &[f64]| {
         let e = system.element_state(x, watch);
         let du = e.u - e0.u;
         let dth = e.theta - e0.theta;
-        let row = [t, du[0], du[1], du[2], dth[0], dth[1], dth[2]];
+        let row = [
+            t,
+            du[0],
+            du[1],
+            du[2],
+            dth[0],
+            dth[1],
+            dth[2],
+            system.element_state(x, tip).u[2] - tip0,
+            twist_of(x) - twist0,
+            system.element_state(x, 0).moment[1] - root0,
+        ];
         if write_error.is_none() {
             if let Err(err) = csv.push(&row) {
                 write_error = Some(err);
@@ -384,7 +442,16 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         }
         peaks.push(du[2].abs().max(dth[0].abs()));
         bar.set_position((1000.0 * (t - t_start) / duration).clamp(0.0, 1000.0) as u64);
-    })?;
+    };
+    // A gust forces the motion, so the spurious-growth bound of a free motion does not apply.
+    let report = if inputs.gust.is_some() {
+        march.run_from(&mut state, &params, &mut |t, x| {
+            observe(t, x);
+            true
+        })?
+    } else {
+        march.run_checked_from(&mut state, &x0, rate, &params, &mut observe)?
+    };
     bar.finish_and_clear();
     // The march's end: the last completed step (also after a failure).
     let end_time = state.time - inputs.time;
@@ -407,7 +474,13 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         plotted.iter().map(|r| (r[0], r[2])).collect(),
         Style::Line,
     ));
-    let title = format!("{title_model}: release along {title_mode}, element {watch}");
+    let title = match &inputs.gust {
+        Some(g) => format!(
+            "{title_model}: 1-cos gust of {} m/s, gradient length {} m, element {watch}",
+            g.amplitude, g.gradient_length
+        ),
+        None => format!("{title_model}: release along {title_mode}, element {watch}"),
+    };
     plot::draw_stacked_png_svg(&dir, "history", &title, &[u3, th])?;
     // The history is complete up to the last step done, also when a step failed.
     table::commit_outputs()?;

@@ -206,6 +206,36 @@ fn simulate_restarts_from_a_saved_state_and_marches_with_adaptive_steps() {
 }
 
 #[test]
+fn simulate_flies_the_wing_through_a_gust() {
+    // A 1 m/s 1-cos gust of gradient length 10 m at 25 m/s and 2°: the library's gust test
+    // (tests/gust.rs) measures the tip up by 0.504 m at its peak and a root bending moment change
+    // of 158.7 N m with 5 ms steps; the CLI writes the same histories.
+    let dir = temp_dir("gust");
+    let v = flexwing_json(
+        &[
+            "simulate", "--speed", "25", "--alpha", "2", "--gust", "1,10", "--time", "3", "--dt",
+            "0.005", "--json",
+        ],
+        &dir,
+    );
+    assert!(v["failure"].is_null(), "{v}");
+    let csv = std::fs::read_to_string(dir.join("out/simulate/history.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (tip, root) = (column("tip_du3_m"), column("root_dm2_n_m"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let peak = |j: usize| rows.iter().fold(0.0_f64, |m, r| m.max(r[j].abs()));
+    assert!((peak(tip) - 0.50394).abs() < 1e-4, "{}", peak(tip));
+    assert!((peak(root) - 158.746).abs() < 0.01, "{}", peak(root));
+    let bad = flexwing(&["simulate", "--gust", "1,1e9"], &dir);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("gradient length"));
+}
+
+#[test]
 fn a_buckled_column_is_reported_unstable_with_its_euler_load() {
     // The shipped wing as a cantilever column: 300 N along -a1 at the tip, above the Euler load
     // pi^2 EI2 / (4 L^2) = pi^2 2e4 / (4 16^2) = 192.8 N (Timoshenko & Gere §2.1).

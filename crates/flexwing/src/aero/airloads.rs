@@ -10,7 +10,7 @@ use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
 
 use crate::element::{var, ElementConstants, NX};
 use crate::peters::InflowMatrices;
-use crate::rotation::{c_derivatives, c_matrix, contract_t};
+use crate::rotation::{c_derivatives, c_matrix, contract, contract_t};
 use crate::scalar::{mat3, Scalar};
 
 /// Airfoil and air data of a lifting element.
@@ -58,6 +58,25 @@ pub struct FlapCoefficients {
 /// smooth residual when δ is a trim unknown (theory.md §5.2, note to eq. 5.6). Differs from |δ|
 /// by less than ε = 1e-3 rad (0.06°).
 pub const FLAP_DRAG_SMOOTHING: f64 = 1e-3;
+
+/// The air's own velocity at an element (a gust, [`crate::aero::gust`]): w and its rate ẇ,
+/// a-components [m/s, m/s²]. The section sees the relative velocity V − Tᵀw and the relative
+/// acceleration V̇ − Tᵀẇ in B (T: B to a). The term Ṫᵀw of the exact component rate (the section
+/// turning in the gust, of order Ω w) is left out, as in the finite-state gust models of
+/// Peters' school (docs/theory-notes.md, gusts); the Jacobians are those of this residual.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GustVelocity {
+    /// Air velocity w (a) [m/s].
+    pub w: Vector3<f64>,
+    /// Its rate ẇ (a) [m/s²].
+    pub wdot: Vector3<f64>,
+}
+
+impl GustVelocity {
+    fn is_still(&self) -> bool {
+        self.w == Vector3::zeros() && self.wdot == Vector3::zeros()
+    }
+}
 
 /// The smooth |δ| of the flap drag and its derivative.
 fn smooth_abs<T: Scalar>(delta: T) -> (T, T) {
@@ -176,22 +195,25 @@ pub fn residual<T: Scalar>(
     lambda: &[T],
     lambdadot: &[T],
     delta: T,
+    gust: &GustVelocity,
     eq: &mut [T],
     inflow: &mut [T],
 ) {
     let n = a.states();
     let [m11, m12, m21, m22] = k.minv.each_ref().map(mat3::<T>);
     let (p, h, pd, hd) = (v(x, var::P), v(x, var::H), v(xdot, var::P), v(xdot, var::H));
-    let vel = m11 * p + m12 * h;
+    let t = c_matrix(&v(x, var::THETA)).transpose() * mat3::<T>(&k.c_ab);
+    // Velocities relative to the air: minus the gust, resolved in B.
+    let to_b = |w: &Vector3<f64>| t.transpose() * w.map(T::of);
+    let vel = m11 * p + m12 * h - to_b(&gust.w);
     let omg = m21 * p + m22 * h;
-    let veld = m11 * pd + m12 * hd;
+    let veld = m11 * pd + m12 * hd - to_b(&gust.wdot);
     let omgd = m21 * pd + m22 * hd;
     let mut lambda0 = T::zero();
     for (l, bi) in lambda.iter().zip(a.inflow.b.iter()) {
         lambda0 += *l * T::of(0.5 * bi);
     }
     let (fb, mb) = section_loads(a, density, &vel, &omg, &veld, &omgd, lambda0, delta);
-    let t = c_matrix(&v(x, var::THETA)).transpose() * mat3::<T>(&k.c_ab);
     let hl = T::of(0.5 * k.length * load_factor);
     let fa = t * fb * hl;
     let ma = t * mb * hl;
@@ -263,14 +285,17 @@ pub fn jacobians(
     xdot: &[f64],
     lambda: &[f64],
     delta: f64,
+    gust: &GustVelocity,
     out: &mut AeroJacobians,
 ) {
     let n = a.states();
     let [m11, m12, m21, m22] = k.minv;
     let (p, h, pd, hd) = (v(x, var::P), v(x, var::H), v(xdot, var::P), v(xdot, var::H));
-    let vel = m11 * p + m12 * h;
+    let c = v(x, var::THETA);
+    let t = c_matrix(&c).transpose() * k.c_ab;
+    let vel = m11 * p + m12 * h - t.tr_mul(&gust.w);
     let omg = m21 * p + m22 * h;
-    let veld = m11 * pd + m12 * hd;
+    let veld = m11 * pd + m12 * hd - t.tr_mul(&gust.wdot);
     let omgd = m21 * pd + m22 * hd;
     let lambda0: f64 = (0..n).map(|i| 0.5 * a.inflow.b[i] * lambda[i]).sum();
     let (fb, mb) = section_loads(a, density, &vel, &omg, &veld, &omgd, lambda0, delta);
@@ -336,8 +361,6 @@ pub fn jacobians(
     g.fixed_view_mut::<3, 3>(0, 3).copy_from(&m12);
     g.fixed_view_mut::<3, 3>(3, 0).copy_from(&m21);
     g.fixed_view_mut::<3, 3>(3, 3).copy_from(&m22);
-    let c = v(x, var::THETA);
-    let t = c_matrix(&c).transpose() * k.c_ab;
     let mut tt = SMatrix::<f64, 6, 6>::zeros();
     tt.fixed_view_mut::<3, 3>(0, 0).copy_from(&t);
     tt.fixed_view_mut::<3, 3>(3, 3).copy_from(&t);
@@ -368,6 +391,25 @@ pub fn jacobians(
             .fixed_view_mut::<6, 6>(o, var::P)
             .copy_from(&e_phd);
     }
+    // The gust, Tᵀw = c_abᵀ C(θ) w in the relative velocities: d(Tᵀw)/dθ = c_abᵀ [C_,θ w].
+    let (gv, gvd) = if gust.is_still() {
+        (Matrix3::zeros(), Matrix3::zeros())
+    } else {
+        (
+            k.c_ab.transpose() * contract(&dc, &gust.w),
+            k.c_ab.transpose() * contract(&dc, &gust.wdot),
+        )
+    };
+    if !gust.is_still() {
+        // y depends on θ through V (−gv) and V̇ (−gvd): dy/dθ = −(yz_V gv + yzd_V gvd).
+        let dy_dth: SMatrix<f64, 6, 3> =
+            -(yz.fixed_view::<6, 3>(0, 0) * gv + yzd.fixed_view::<6, 3>(0, 0) * gvd);
+        let e = -(tt * dy_dth) * hl;
+        for o in [0, 6] {
+            let mut block = out.eq_x.fixed_view_mut::<6, 3>(o, var::THETA);
+            block += e;
+        }
+    }
     // d y / d lambda_j = dy/ds * (-b_j / 2), rows f2, Lc, M_ref.
     let dyds = Vector3::new(df2_ds, dlc_ds, dm_ds);
     for j in 0..n {
@@ -392,6 +434,11 @@ pub fn jacobians(
             out.inflow_xdot[(i, var::P + jj)] = -a.inflow.c[i] * dwdot_dphd[jj];
         }
         out.inflow_lambda[(i, i)] = v2 / b;
+        // The gust in V2 (−gv row 2) and in ẇ = −V̇3 + ... (+gvd row 3).
+        for jj in 0..3 {
+            out.inflow_x[(i, var::THETA + jj)] =
+                -li / b * gv[(1, jj)] - a.inflow.c[i] * gvd[(2, jj)];
+        }
     }
     out.inflow_lambdadot.copy_from(&a.inflow.a);
 }
@@ -451,6 +498,21 @@ mod tests {
     #[test]
     #[allow(clippy::needless_range_loop)] // matrix entries indexed by row and column
     fn analytic_aero_jacobians_match_complex_step() {
+        // In still air and in a gust (w and ẇ in every direction, which makes θ enter the
+        // relative velocities).
+        let gusts = [
+            GustVelocity::default(),
+            GustVelocity {
+                w: Vector3::new(0.3, -0.5, 1.2),
+                wdot: Vector3::new(0.1, 0.4, -2.0),
+            },
+        ];
+        for gust in gusts {
+            analytic_aero_jacobians_match_complex_step_in(&gust);
+        }
+    }
+
+    fn analytic_aero_jacobians_match_complex_step_in(gust: &GustVelocity) {
         let (k, a) = constants();
         let n = a.states();
         let mut rng = crate::element::tests_support::Rng::new(7);
@@ -462,7 +524,7 @@ mod tests {
         let lamd: Vec<f64> = (0..n).map(|_| rng.uniform()).collect();
         let mut jac = AeroJacobians::zeros(n);
         let delta = 0.07;
-        jacobians(&k, &a, 0.8, RHO, &x, &xd, &lam, delta, &mut jac);
+        jacobians(&k, &a, 0.8, RHO, &x, &xd, &lam, delta, gust, &mut jac);
         let cplx = |v: &[f64]| {
             v.iter()
                 .map(|&r| Complex64::new(r, 0.0))
@@ -473,7 +535,7 @@ mod tests {
             |x: &[Complex64], xd: &[Complex64], l: &[Complex64], ld: &[Complex64], d: Complex64| {
                 let mut eq = vec![Complex64::new(0.0, 0.0); 12];
                 let mut inf = vec![Complex64::new(0.0, 0.0); n];
-                residual(&k, &a, 0.8, RHO, x, xd, l, ld, d, &mut eq, &mut inf);
+                residual(&k, &a, 0.8, RHO, x, xd, l, ld, d, gust, &mut eq, &mut inf);
                 (eq, inf)
             };
         let eval = |x: &[Complex64], xd: &[Complex64], l: &[Complex64], ld: &[Complex64]| {
@@ -534,7 +596,7 @@ mod tests {
         }
         // The flap column, at a deflection of either sign and near zero (smoothed |δ|).
         for d in [delta, -0.03, 2e-4] {
-            jacobians(&k, &a, 0.8, RHO, &x, &xd, &lam, d, &mut jac);
+            jacobians(&k, &a, 0.8, RHO, &x, &xd, &lam, d, gust, &mut jac);
             let (eq, _) = eval_d(
                 &cplx(&x),
                 &cplx(&xd),

@@ -3,6 +3,7 @@
 
 pub mod airloads;
 pub mod atmosphere;
+pub mod gust;
 pub mod peters;
 
 use std::ops::Range;
@@ -54,6 +55,17 @@ impl PetersAirloads {
         }
     }
 
+    /// The gust velocity and its rate (a) at the element midpoint at the inputs' time.
+    fn gust(&self, inputs: &Inputs) -> airloads::GustVelocity {
+        match &inputs.gust {
+            Some(g) => {
+                let (w, wdot) = g.velocity(inputs.time, &self.constants.midpoint, &inputs.flight);
+                airloads::GustVelocity { w, wdot }
+            }
+            None => airloads::GustVelocity::default(),
+        }
+    }
+
     /// Global row of aerodynamic equilibrium row `i` (0..12: start node forces and moments,
     /// then the end node's).
     fn node_row(&self, i: usize) -> usize {
@@ -101,6 +113,7 @@ impl Component for PetersAirloads {
             lambda,
             lambdadot,
             delta,
+            &self.gust(inputs),
             &mut eq,
             inflow_rows,
         );
@@ -133,6 +146,7 @@ impl Component for PetersAirloads {
             &xde,
             &lambda[..nl],
             self.flap_state.map_or(0.0, |i| x.get(i)),
+            &self.gust(inputs),
             &mut aj,
         );
         let ph = var::P..var::P + 6;
@@ -153,6 +167,10 @@ impl Component for PetersAirloads {
             }
         }
         for i in 0..nl {
+            // θ enters the inflow rows only through a gust (zero in still air).
+            for c in th.clone() {
+                jac.dx(lo + i, o + c, aj.inflow_x[(i, c)]);
+            }
             for c in ph.clone() {
                 jac.dx(lo + i, o + c, aj.inflow_x[(i, c)]);
                 jac.dxdot(lo + i, o + c, aj.inflow_xdot[(i, c)]);

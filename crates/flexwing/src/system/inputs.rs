@@ -57,6 +57,8 @@ pub struct Inputs {
     /// Control-surface deflections [rad], one per control of the system
     /// ([`crate::system::System::n_controls`]; none yet: flaps come with the aircraft).
     pub controls: Vec<f64>,
+    /// An atmospheric gust the lifting elements fly through (None: still air).
+    pub gust: Option<crate::aero::gust::Gust>,
 }
 
 impl Inputs {
@@ -67,6 +69,7 @@ impl Inputs {
             load_factor: 1.0,
             flight,
             controls: Vec::new(),
+            gust: None,
         }
     }
 
