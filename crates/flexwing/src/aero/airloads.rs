@@ -496,7 +496,6 @@ mod tests {
     }
 
     #[test]
-    #[allow(clippy::needless_range_loop)] // matrix entries indexed by row and column
     fn analytic_aero_jacobians_match_complex_step() {
         // In still air and in a gust (w and ẇ in every direction, which makes θ enter the
         // relative velocities).
@@ -512,6 +511,7 @@ mod tests {
         }
     }
 
+    #[allow(clippy::needless_range_loop)] // matrix entries indexed by row and column
     fn analytic_aero_jacobians_match_complex_step_in(gust: &GustVelocity) {
         let (k, a) = constants();
         let n = a.states();

@@ -72,7 +72,8 @@ impl Gust {
                 self.start_time
             ));
         }
-        if !((self.direction.norm() - 1.0).abs() < 1e-9) {
+        let unit = (self.direction.norm() - 1.0).abs() < 1e-9;
+        if !unit {
             return Err(format!(
                 "the gust direction must be a unit vector (got {:?}, length {})",
                 self.direction.as_slice(),
