@@ -191,7 +191,12 @@ fn simulate_restarts_from_a_saved_state_and_marches_with_adaptive_steps() {
         (v["end_time_s"].as_f64().unwrap() - 0.4).abs() < 1e-9,
         "{v}"
     );
-    assert_eq!(last_row("second"), last_row("straight"));
+    // Equal to the Newton tolerance: a new process starts without the step Jacobian the
+    // straight run kept from earlier steps (chord iterations), so the iterates differ in their
+    // last digits (measured 1e-9 relative).
+    for (a, b) in last_row("second").iter().zip(&last_row("straight")) {
+        assert!((a - b).abs() <= 1e-7 * b.abs() + 1e-12, "{a} {b}");
+    }
     let v = run(&["--time", "0.4", "--tol", "1e-7"], "adaptive");
     assert!(v["failure"].is_null(), "{v}");
     let (a, b) = (last_row("adaptive"), last_row("straight"));

@@ -201,4 +201,26 @@ fn bench_time_step(c: &mut Criterion) {
         });
     }
     g.finish();
+    // A whole march: the wing at 25 m/s released by 1 cm along its first mode, 200 steps of 5 ms
+    // with the default scheme (per step: divide by 200).
+    let mut g = c.benchmark_group("march_200_steps");
+    g.sample_size(10);
+    for n in [8usize, 64] {
+        let m = wing_deck(&[format!("wing.elements={n}"), "flight.speed=25".into()]);
+        let sys = System::new(&m).unwrap();
+        let x0 = static_solve::solve(&sys, &newton_only(), None).unwrap().x;
+        let modes = flexwing::modes::modes(&sys, &x0, 1).unwrap();
+        let start = flexwing::transient::release_along(&sys, &x0, &modes[0].vector, 0.01).unwrap();
+        let params = flexwing::transient::TransientParams {
+            steps: 200,
+            ..Default::default()
+        };
+        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+            b.iter(|| {
+                let march = Transient::new(&sys).unwrap();
+                march.run(&start, &params, &mut |_, _| {}).unwrap()
+            })
+        });
+    }
+    g.finish();
 }

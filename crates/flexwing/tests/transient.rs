@@ -763,7 +763,9 @@ fn adaptive_steps_meet_their_tolerance_at_the_rate_of_a_second_order_scheme() {
 #[test]
 fn a_march_saved_and_restarted_continues_exactly() {
     // 100 steps, the march state written to JSON and read back, 100 more: the same states, to
-    // the last bit, as 200 steps in one go (generalised-α carries its rates in the state).
+    // the last bit, as 200 steps in one go (generalised-α carries its rates in the state). Bitwise
+    // because the same Transient marches both and keeps the same step Jacobian for its chord
+    // iterations; a new process (the CLI's --restart) agrees to the Newton tolerance.
     let model = wing(&["flight.speed=20"]);
     let system = System::new(&model).unwrap();
     let x0 = static_solve::solve(&system, &SteadyParams::default(), None)

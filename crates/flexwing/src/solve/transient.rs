@@ -366,7 +366,36 @@ pub struct Transient {
     error_controlled: Vec<bool>,
     pattern: Vec<(usize, usize)>,
     structure: SparseStructure,
+    /// The factorised step Jacobian of the last converged step and the step coefficients it
+    /// belongs to, reused by the next steps while it converges (chord iterations).
+    cache: StepJacobianCache,
 }
+
+/// The factorised step Jacobian kept between steps ([`Transient::advance`]): the matrix
+/// A diag(ax) + B diag(cx) of the last converged step, with the ax, cx it was built for.
+#[derive(Debug, Default)]
+struct StepJacobianCache(std::sync::Mutex<Option<CachedJacobian>>);
+
+#[derive(Debug)]
+struct CachedJacobian {
+    ax: Vec<f64>,
+    cx: Vec<f64>,
+    lu: crate::newton::Factorization,
+}
+
+impl Clone for StepJacobianCache {
+    /// A clone starts without a cached Jacobian.
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+/// Most chord iterations with a kept Jacobian before a step falls back to Newton.
+const MAX_CHORD_ITERATIONS: usize = 6;
+
+/// A chord iteration must shrink the residual (max-norm) at least by this factor, or the step
+/// falls back to Newton.
+const CHORD_CONTRACTION: f64 = 0.3;
 
 impl Transient {
     /// March a system at its own operating point ([`System::operating_point`]).
@@ -399,6 +428,7 @@ impl Transient {
             differential,
             pattern,
             structure,
+            cache: StepJacobianCache::default(),
         })
     }
 
@@ -542,7 +572,14 @@ impl Transient {
             .collect();
         // The charts of the rotation parameters stay those of `state` during the step, so that
         // q_{n+1} − q_n is a difference in one chart; they switch after it (§1.3).
-        let report = newton::solve(&problem, &self.structure, &mut y, newton)?;
+        let report = match self.chord(&problem, &mut y, newton) {
+            Some(report) => report,
+            None => {
+                let report = newton::solve(&problem, &self.structure, &mut y, newton)?;
+                self.keep_jacobian(&problem, &y);
+                report
+            }
+        };
         self.system.check_chord_correction(&y)?;
         // The rates at the end of the step, for the next generalised-α step (and a restart).
         let rate: Vec<f64> = (0..n)
@@ -573,6 +610,77 @@ impl Transient {
         march.rate = keep_rates.then_some(rate);
         march.time += dt;
         Ok(report)
+    }
+
+    /// Chord iterations y ← y − J⁻¹R(y) with the Jacobian kept from an earlier step of the same
+    /// coefficients: the converged report, or None (y untouched) when there is no such Jacobian or
+    /// it does not converge fast enough, and Newton must do the step. Converges to the same
+    /// tolerance as Newton, so the step's answer is the same to that tolerance.
+    fn chord(
+        &self,
+        problem: &StepProblem<'_>,
+        y: &mut [f64],
+        newton: &NewtonParams,
+    ) -> Option<crate::newton::NewtonReport> {
+        let guard = self.cache.0.lock().ok()?;
+        let cached = guard.as_ref()?;
+        if cached.ax != problem.ax || cached.cx != problem.cx {
+            return None;
+        }
+        let n = y.len();
+        let mut trial = y.to_vec();
+        let mut r = vec![0.0; n];
+        problem.residual(&trial, &mut r);
+        let mut norm = r.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let mut history = vec![norm];
+        let mut dx = faer::Mat::<f64>::zeros(n, 1);
+        for it in 0..=MAX_CHORD_ITERATIONS {
+            if !norm.is_finite() {
+                return None;
+            }
+            if norm < newton.tolerance {
+                y.copy_from_slice(&trial);
+                return Some(crate::newton::NewtonReport {
+                    iterations: it,
+                    residual_history: history,
+                    at_roundoff: false,
+                });
+            }
+            if it == MAX_CHORD_ITERATIONS {
+                return None;
+            }
+            for i in 0..n {
+                dx[(i, 0)] = -r[i];
+            }
+            cached.lu.solve_in_place(dx.as_mut());
+            for i in 0..n {
+                trial[i] += dx[(i, 0)];
+            }
+            problem.residual(&trial, &mut r);
+            let next = r.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            if !(next < CHORD_CONTRACTION * norm || next < newton.tolerance) {
+                return None;
+            }
+            norm = next;
+            history.push(norm);
+        }
+        None
+    }
+
+    /// Factorise the step Jacobian at the converged `y` and keep it for the next steps.
+    fn keep_jacobian(&self, problem: &StepProblem<'_>, y: &[f64]) {
+        let mut values = Vec::with_capacity(self.pattern.len());
+        problem.jacobian(y, &mut values);
+        let Ok(lu) = self.structure.factor(&values) else {
+            return;
+        };
+        if let Ok(mut guard) = self.cache.0.lock() {
+            *guard = Some(CachedJacobian {
+                ax: problem.ax.clone(),
+                cx: problem.cx.clone(),
+                lu,
+            });
+        }
     }
 
     /// [`Transient::run`] for a free motion about the steady state `reference`, stopped with
