@@ -170,3 +170,92 @@ fn a_small_gust_response_is_linear_in_its_amplitude() {
     assert!(peak > 1e-5, "{peak}");
     assert!(worst < 1e-3 * 2.0 * peak, "{worst:e} against {peak:e}");
 }
+
+#[test]
+fn the_nonlinear_gust_response_matches_the_linearised_one() {
+    // An independent linear solution: the state-space model B δẋ + A δx + f(t) = 0 about the
+    // steady state (A, B the still-air Jacobians, f(t) = R(x0, 0, gust at t) the gust forcing),
+    // marched by a dense midpoint rule written here, against the nonlinear march with the same
+    // rule, for a 0.01 m/s gust (10 m, 25 m/s, 2°). They must agree to the size of the terms of
+    // second order in the gust: measured 3.3e-4 of the peak, and 1.66e-4 for half the gust (so
+    // the difference is quadratic, not a mismatch of the linear terms); allowed 1e-3.
+    let model = wing(&["flight.speed=25", "flight.root_aoa_deg=2"]);
+    let system = System::new(&model).unwrap();
+    let x0 = static_solve::solve(&system, &SteadyParams::default(), None)
+        .unwrap()
+        .x;
+    let n = system.len();
+    let gust = Gust::vertical(0.01, 10.0, 0.1);
+    let still = system.operating_point().clone();
+    let gusty = Inputs {
+        gust: Some(gust),
+        ..still.clone()
+    };
+    let (dt, steps) = (0.005, 300);
+    // Dense A and B of the residual (unscaled rows, as the march solves them).
+    let (mut av, mut bv) = (Vec::new(), Vec::new());
+    system.jacobians(&x0, &vec![0.0; n], &still, &mut av, &mut bv);
+    let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
+    let mut b = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for (&(r, c), v) in system.pattern_a().iter().zip(&av) {
+        a[(r, c)] += v;
+    }
+    for (&(r, c), v) in system.pattern_b().iter().zip(&bv) {
+        b[(r, c)] += v;
+    }
+    // Midpoint rule (theory §8): differential unknowns at both ends, algebraic ones mid-step.
+    let march = Transient::at(&system, &gusty).unwrap();
+    let diff = march.differential().to_vec();
+    let (ax, cx): (Vec<f64>, Vec<f64>) = diff
+        .iter()
+        .map(|&d| if d { (0.5, 1.0 / dt) } else { (1.0, 0.0) })
+        .unzip();
+    let m = nalgebra::DMatrix::from_fn(n, n, |r, c| a[(r, c)] * ax[c] + b[(r, c)] * cx[c]);
+    let lu = m.lu();
+    let forcing = |t: f64| {
+        let mut f = vec![0.0; n];
+        let inputs = Inputs {
+            time: t,
+            ..gusty.clone()
+        };
+        system.residual(&x0, &vec![0.0; n], &inputs, &mut f);
+        nalgebra::DVector::from_vec(f)
+    };
+    let tip = system.n_elements() - 1;
+    let k = system.layout().element(tip).u() + 2;
+    let mut dq = nalgebra::DVector::<f64>::zeros(n);
+    let mut linear = vec![0.0];
+    for step in 0..steps {
+        let t_mid = (step as f64 + 0.5) * dt;
+        // M y = −f − A bx − B dx, with bx = (1 − ax) q and dx = −cx q on the differential
+        // unknowns (q the previous end values).
+        let bx = nalgebra::DVector::from_fn(n, |i, _| if diff[i] { 0.5 * dq[i] } else { 0.0 });
+        let dxv = nalgebra::DVector::from_fn(n, |i, _| if diff[i] { -dq[i] / dt } else { 0.0 });
+        let rhs = -forcing(t_mid) - &a * bx - &b * dxv;
+        let y = lu.solve(&rhs).unwrap();
+        for i in 0..n {
+            if diff[i] {
+                dq[i] = y[i];
+            }
+        }
+        linear.push(dq[k]);
+    }
+    let params = TransientParams {
+        dt,
+        steps,
+        scheme: flexwing::transient::Scheme::Theta(0.5),
+        ..Default::default()
+    };
+    let mut nonlinear = Vec::new();
+    march
+        .run(&x0, &params, &mut |_, x| nonlinear.push(x[k] - x0[k]))
+        .unwrap();
+    let peak = linear.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let worst = linear
+        .iter()
+        .zip(&nonlinear)
+        .map(|(l, x)| (l - x).abs())
+        .fold(0.0_f64, f64::max);
+    assert!(peak > 1e-4, "the gust moves the tip: {peak}");
+    assert!(worst < 1e-3 * peak, "{worst:e} against the peak {peak:e}");
+}
