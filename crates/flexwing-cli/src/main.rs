@@ -176,6 +176,12 @@ pub struct SimulateArgs {
     /// instead of a release.
     #[arg(long, allow_hyphen_values = true)]
     pub gust: Option<String>,
+    /// Continuous vertical turbulence, Dryden spectrum: `SIGMA,L` or `SIGMA,L,SEED` (RMS
+    /// velocity [m/s], scale length [m], e.g. 533 m at altitude per MIL-F-8785C; seed of the
+    /// random phases, default 1: the same seed gives the same field). Like --gust, the march
+    /// starts from the undisturbed steady state; both may be given.
+    #[arg(long)]
+    pub turbulence: Option<String>,
     /// Length of the march [s] (default: --steps times --dt).
     #[arg(long)]
     pub time: Option<f64>,

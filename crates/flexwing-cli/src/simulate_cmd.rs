@@ -251,6 +251,28 @@ fn parse_gust(spec: &str) -> Result<flexwing::gust::Gust> {
     Ok(gust)
 }
 
+/// Parse `--turbulence SIGMA,L[,SEED]` into vertical Dryden turbulence.
+fn parse_turbulence(spec: &str) -> Result<flexwing::turbulence::Turbulence> {
+    let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
+    if !(2..=3).contains(&parts.len()) {
+        bail!("--turbulence: expected SIGMA,L or SIGMA,L,SEED (RMS m/s, scale length m, seed), got `{spec}`");
+    }
+    let num_of = |s: &str, what: &str| -> Result<f64> {
+        s.parse::<f64>()
+            .with_context(|| format!("--turbulence: the {what} `{s}` is not a number"))
+    };
+    let sigma = num_of(parts[0], "RMS velocity")?;
+    let length = num_of(parts[1], "scale length")?;
+    let seed = match parts.get(2) {
+        Some(s) => s
+            .parse::<u64>()
+            .with_context(|| format!("--turbulence: the seed `{s}` is not a whole number"))?,
+        None => 1,
+    };
+    flexwing::turbulence::Turbulence::dryden(sigma, length, seed)
+        .map_err(|e| anyhow::anyhow!("--turbulence: {e}"))
+}
+
 /// The number of fixed steps and the length [s] of the march: --time over --dt, or --steps.
 fn march_length(args: &SimulateArgs) -> Result<(usize, f64)> {
     let Some(time) = args.time else {
@@ -319,6 +341,11 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     check_arguments(args)?;
     let scheme = parse_scheme(&args.scheme)?;
     let gust = args.gust.as_deref().map(parse_gust).transpose()?;
+    let turbulence = args
+        .turbulence
+        .as_deref()
+        .map(parse_turbulence)
+        .transpose()?;
     // One read of the deck; an enabled [trim] makes it a free-flying aircraft (with a clamped
     // support that is a deck error, which the aircraft path reports).
     let deck = read_deck(&args.deck, BUILTIN_WING)?;
@@ -361,9 +388,14 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         scheme,
         adaptive,
     };
-    let inputs = flexwing::system::Inputs { gust, ..inputs };
+    let forced = gust.is_some() || turbulence.is_some();
+    let inputs = flexwing::system::Inputs {
+        gust,
+        turbulence,
+        ..inputs
+    };
     // A gust run starts from the undisturbed steady state: the gust is the disturbance.
-    let start = if gust.is_some() { x0.clone() } else { start };
+    let start = if forced { x0.clone() } else { start };
     let march = Transient::at(&system, &inputs)?;
     let mut state = match &args.restart {
         Some(path) => read_march_state(path, system.len(), &inputs)?,
@@ -444,7 +476,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         bar.set_position((1000.0 * (t - t_start) / duration).clamp(0.0, 1000.0) as u64);
     };
     // A gust forces the motion, so the spurious-growth bound of a free motion does not apply.
-    let report = if inputs.gust.is_some() {
+    let report = if forced {
         march.run_from(&mut state, &params, &mut |t, x| {
             observe(t, x);
             true
@@ -474,12 +506,16 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         plotted.iter().map(|r| (r[0], r[2])).collect(),
         Style::Line,
     ));
-    let title = match &inputs.gust {
-        Some(g) => format!(
+    let title = match (&inputs.gust, &inputs.turbulence) {
+        (Some(g), _) => format!(
             "{title_model}: 1-cos gust of {} m/s, gradient length {} m, element {watch}",
             g.amplitude, g.gradient_length
         ),
-        None => format!("{title_model}: release along {title_mode}, element {watch}"),
+        (None, Some(t)) => format!(
+            "{title_model}: Dryden turbulence, RMS {} m/s, scale {} m, seed {}, element {watch}",
+            t.intensity, t.length_scale, t.seed
+        ),
+        (None, None) => format!("{title_model}: release along {title_mode}, element {watch}"),
     };
     plot::draw_stacked_png_svg(&dir, "history", &title, &[u3, th])?;
     // The history is complete up to the last step done, also when a step failed.

@@ -238,6 +238,29 @@ fn simulate_flies_the_wing_through_a_gust() {
     let bad = flexwing(&["simulate", "--gust", "1,1e9"], &dir);
     assert_eq!(bad.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("gradient length"));
+    // Turbulence: the same seed twice gives the same history file.
+    let run = |out: &str| {
+        let v = flexwing_json(
+            &[
+                "simulate",
+                "--speed",
+                "25",
+                "--turbulence",
+                "0.5,533,9",
+                "--steps",
+                "50",
+                "--json",
+                "--out",
+                out,
+            ],
+            &dir,
+        );
+        assert!(v["failure"].is_null(), "{v}");
+        std::fs::read_to_string(dir.join(out).join("history.csv")).unwrap()
+    };
+    assert_eq!(run("t1"), run("t2"));
+    let bad = flexwing(&["simulate", "--turbulence", "1,0"], &dir);
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("scale length"));
 }
 
 #[test]

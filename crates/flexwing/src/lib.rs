@@ -63,7 +63,7 @@ pub mod prelude {
     pub use crate::transient::{Scheme, Transient, TransientParams};
 }
 
-pub use aero::{airloads, atmosphere, gust, peters};
+pub use aero::{airloads, atmosphere, gust, peters, turbulence};
 pub use beam::element;
 pub use error::SolveError;
 pub use model::Model;

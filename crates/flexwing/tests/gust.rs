@@ -259,3 +259,49 @@ fn the_nonlinear_gust_response_matches_the_linearised_one() {
     assert!(peak > 1e-4, "the gust moves the tip: {peak}");
     assert!(worst < 1e-3 * peak, "{worst:e} against the peak {peak:e}");
 }
+
+#[test]
+fn a_march_through_turbulence_is_reproducible_and_linear_at_small_intensity() {
+    // Dryden turbulence (scale 533 m, MIL-F-8785C at altitude) on the wing at 25 m/s and 2°:
+    // the same seed gives the same history, another seed another one, and at small intensity the
+    // response is linear in the RMS velocity (0.02 m/s against 0.01 m/s, to 1e-3).
+    let history = |sigma: f64, seed: u64| {
+        let model = wing(&["flight.speed=25", "flight.root_aoa_deg=2"]);
+        let system = System::new(&model).unwrap();
+        let x0 = static_solve::solve(&system, &SteadyParams::default(), None)
+            .unwrap()
+            .x;
+        let inputs = Inputs {
+            turbulence: Some(flexwing::turbulence::Turbulence::dryden(sigma, 533.0, seed).unwrap()),
+            ..system.operating_point().clone()
+        };
+        let march = Transient::at(&system, &inputs).unwrap();
+        let params = TransientParams {
+            dt: 0.01,
+            steps: 200,
+            ..Default::default()
+        };
+        let k = system.layout().element(system.n_elements() - 1).u() + 2;
+        let mut h = Vec::new();
+        let report = march
+            .run(&x0, &params, &mut |_, x| h.push(x[k] - x0[k]))
+            .unwrap();
+        assert!(report.failure.is_none(), "{:?}", report.failure);
+        h
+    };
+    let a = history(0.01, 3);
+    assert_eq!(a, history(0.01, 3));
+    let other = history(0.01, 4);
+    let peak = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let apart = a
+        .iter()
+        .zip(&other)
+        .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+    assert!(peak > 1e-4 && apart > 0.1 * peak, "{peak} {apart}");
+    let b = history(0.02, 3);
+    let worst = a
+        .iter()
+        .zip(&b)
+        .fold(0.0_f64, |m, (x, y)| m.max((2.0 * x - y).abs()));
+    assert!(worst < 1e-3 * 2.0 * peak, "{worst:e} against {peak:e}");
+}

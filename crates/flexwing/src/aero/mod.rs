@@ -5,6 +5,7 @@ pub mod airloads;
 pub mod atmosphere;
 pub mod gust;
 pub mod peters;
+pub mod turbulence;
 
 use std::ops::Range;
 
@@ -55,15 +56,22 @@ impl PetersAirloads {
         }
     }
 
-    /// The gust velocity and its rate (a) at the element midpoint at the inputs' time.
+    /// The gust velocity and its rate (a) at the element midpoint at the inputs' time: the
+    /// discrete gust and the turbulence add up.
     fn gust(&self, inputs: &Inputs) -> airloads::GustVelocity {
-        match &inputs.gust {
-            Some(g) => {
-                let (w, wdot) = g.velocity(inputs.time, &self.constants.midpoint, &inputs.flight);
-                airloads::GustVelocity { w, wdot }
-            }
-            None => airloads::GustVelocity::default(),
+        let mut out = airloads::GustVelocity::default();
+        let at = &self.constants.midpoint;
+        if let Some(g) = &inputs.gust {
+            let (w, wdot) = g.velocity(inputs.time, at, &inputs.flight);
+            out.w += w;
+            out.wdot += wdot;
         }
+        if let Some(t) = &inputs.turbulence {
+            let (w, wdot) = t.velocity(inputs.time, at, &inputs.flight);
+            out.w += w;
+            out.wdot += wdot;
+        }
+        out
     }
 
     /// Global row of aerodynamic equilibrium row `i` (0..12: start node forces and moments,

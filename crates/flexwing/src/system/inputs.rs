@@ -59,6 +59,8 @@ pub struct Inputs {
     pub controls: Vec<f64>,
     /// An atmospheric gust the lifting elements fly through (None: still air).
     pub gust: Option<crate::aero::gust::Gust>,
+    /// Continuous turbulence the lifting elements fly through (None: none); adds to `gust`.
+    pub turbulence: Option<crate::aero::turbulence::Turbulence>,
 }
 
 impl Inputs {
@@ -70,6 +72,7 @@ impl Inputs {
             flight,
             controls: Vec::new(),
             gust: None,
+            turbulence: None,
         }
     }
 
