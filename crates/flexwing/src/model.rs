@@ -73,6 +73,8 @@ pub struct Airfoil {
     pub suction_upwash: SuctionUpwash,
     /// A trailing-edge flap on this element (table form, theory.md §5.4), or none.
     pub flap: Option<Flap>,
+    /// ONERA dynamic stall of the lift (theory.md §9) on this element, or none (attached flow).
+    pub stall: Option<crate::aero::stall::StallModel>,
 }
 
 /// A trailing-edge flap of a lifting element in table form (theory.md §5.2-5.4): the deflection δ

@@ -103,6 +103,7 @@ fn tree_model(rng: &mut Rng) -> Model {
                     SuctionUpwash::MidChord
                 },
                 flap: None,
+                stall: None,
             }),
         });
     }

@@ -73,6 +73,23 @@ pub struct GustVelocity {
 }
 
 impl GustVelocity {
+    /// The discrete gust and the turbulence of `inputs`, added, at the undeformed point `at` (a)
+    /// at the inputs' time.
+    pub fn at(inputs: &crate::system::Inputs, at: &Vector3<f64>) -> Self {
+        let mut out = Self::default();
+        if let Some(g) = &inputs.gust {
+            let (w, wdot) = g.velocity(inputs.time, at, &inputs.flight);
+            out.w += w;
+            out.wdot += wdot;
+        }
+        if let Some(t) = &inputs.turbulence {
+            let (w, wdot) = t.velocity(inputs.time, at, &inputs.flight);
+            out.w += w;
+            out.wdot += wdot;
+        }
+        out
+    }
+
     fn is_still(&self) -> bool {
         self.w == Vector3::zeros() && self.wdot == Vector3::zeros()
     }
@@ -444,14 +461,14 @@ pub fn jacobians(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use num_complex::Complex64;
 
     /// Air density of the tests [kg/m^3].
     const RHO: f64 = 0.0889;
 
-    fn constants() -> (ElementConstants, AeroConstants) {
+    pub(crate) fn constants() -> (ElementConstants, AeroConstants) {
         let sec = crate::presets::patil_wing_section();
         let mut mass = sec.mass;
         mass[(1, 5)] = 0.02; // couple the momenta (c.g. offset) so every chain-rule term is exercised

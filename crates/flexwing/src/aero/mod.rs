@@ -5,6 +5,7 @@ pub mod airloads;
 pub mod atmosphere;
 pub mod gust;
 pub mod peters;
+pub mod stall;
 pub mod turbulence;
 
 use std::ops::Range;
@@ -56,22 +57,9 @@ impl PetersAirloads {
         }
     }
 
-    /// The gust velocity and its rate (a) at the element midpoint at the inputs' time: the
-    /// discrete gust and the turbulence add up.
+    /// The gust velocity and its rate (a) at the element midpoint at the inputs' time.
     fn gust(&self, inputs: &Inputs) -> airloads::GustVelocity {
-        let mut out = airloads::GustVelocity::default();
-        let at = &self.constants.midpoint;
-        if let Some(g) = &inputs.gust {
-            let (w, wdot) = g.velocity(inputs.time, at, &inputs.flight);
-            out.w += w;
-            out.wdot += wdot;
-        }
-        if let Some(t) = &inputs.turbulence {
-            let (w, wdot) = t.velocity(inputs.time, at, &inputs.flight);
-            out.w += w;
-            out.wdot += wdot;
-        }
-        out
+        airloads::GustVelocity::at(inputs, &self.constants.midpoint)
     }
 
     /// Global row of aerodynamic equilibrium row `i` (0..12: start node forces and moments,

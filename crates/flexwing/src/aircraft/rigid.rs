@@ -1825,6 +1825,7 @@ mod tests {
             suction_efficiency: 1.0,
             suction_upwash: Default::default(),
             flap,
+            stall: None,
         }
     }
 

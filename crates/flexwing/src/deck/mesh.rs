@@ -435,7 +435,45 @@ impl Mesh {
                     }
                 },
                 flap: None,
+                stall: None,
             });
+        let airfoil = match (&member.stall, airfoil) {
+            (None, airfoil) => airfoil,
+            (Some(_), None) => {
+                return Err(FieldError::new(
+                    field("stall"),
+                    "dynamic stall needs the member's airloads ([members.NAME.aero], enabled)",
+                ))
+            }
+            (Some(st), Some(mut airfoil)) => {
+                let alpha: Vec<f64> = st.alpha_deg.iter().map(|a| a.to_radians()).collect();
+                let lift = crate::aero::stall::StaticCurve::new(&alpha, &st.cl)
+                    .map_err(|e| FieldError::new(child(&field("stall"), "alpha_deg"), e))?;
+                let laws = crate::aero::stall::OneraLaws {
+                    a0: st.a0,
+                    a2: st.a2,
+                    r0: st.r0,
+                    r2: st.r2,
+                    e2: st.e2,
+                };
+                for (key, v) in [
+                    ("a0", st.a0),
+                    ("a2", st.a2),
+                    ("r0", st.r0),
+                    ("r2", st.r2),
+                    ("e2", st.e2),
+                ] {
+                    if !v.is_finite() {
+                        return Err(FieldError::new(
+                            child(&field("stall"), key),
+                            format!("must be finite (got {v})"),
+                        ));
+                    }
+                }
+                airfoil.stall = Some(crate::aero::stall::StallModel { lift, laws });
+                Some(airfoil)
+            }
+        };
 
         let k = Vector3::from(member.curvature);
         let geometry = if k.y != 0.0 || k.z != 0.0 {

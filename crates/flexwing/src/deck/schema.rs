@@ -104,6 +104,47 @@ pub struct MemberInput {
     /// Airfoil data for a lifting member (optional; `enabled = false` switches its airloads off).
     #[serde(default)]
     pub aero: Option<AeroSettings>,
+    /// ONERA dynamic stall of the lift on the member's lifting elements (optional; needs `aero`).
+    #[serde(default)]
+    pub stall: Option<StallSettings>,
+}
+
+/// `[members.NAME.stall]`: the static lift curve and the ONERA laws (theory.md §9).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a [members.NAME.stall] table")]
+pub struct StallSettings {
+    /// Angles of attack of the static table [deg], strictly increasing (at least 4).
+    pub alpha_deg: Vec<f64>,
+    /// Static lift coefficient at those angles.
+    pub cl: Vec<f64>,
+    /// ONERA damping law a = a0 + a2 ΔC² (default 0.25, theory §9, NACA 0012).
+    #[serde(default = "default_onera_a0")]
+    pub a0: f64,
+    /// (default 0.1)
+    #[serde(default = "default_onera_a2")]
+    pub a2: f64,
+    /// ONERA stiffness law √r = r0 + r2 ΔC² (default 0.2).
+    #[serde(default = "default_onera_r0")]
+    pub r0: f64,
+    /// (default 0.1)
+    #[serde(default = "default_onera_a2")]
+    pub r2: f64,
+    /// ONERA forcing law e = e2 ΔC² (default −0.6; sources disagree, theory §9).
+    #[serde(default = "default_onera_e2")]
+    pub e2: f64,
+}
+
+fn default_onera_a0() -> f64 {
+    0.25
+}
+fn default_onera_a2() -> f64 {
+    0.1
+}
+fn default_onera_r0() -> f64 {
+    0.2
+}
+fn default_onera_e2() -> f64 {
+    -0.6
 }
 
 /// A stiffness that may be infinite.

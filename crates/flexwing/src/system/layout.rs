@@ -48,6 +48,12 @@ pub struct ElementBlock {
 }
 
 impl ElementBlock {
+    /// A block at `offset`, for unit tests of components.
+    #[cfg(test)]
+    pub(crate) fn for_tests(offset: usize) -> Self {
+        Self { offset }
+    }
+
     /// Number of unknowns of an element.
     pub const LEN: usize = 18;
     /// First unknown; the block is `[u, θ, F, M, P, H]` and so are its 18 equations (the 12
@@ -112,6 +118,12 @@ pub enum NodeBlock {
 }
 
 impl NodeBlock {
+    /// A free node's block at `offset`, for unit tests of components.
+    #[cfg(test)]
+    pub(crate) fn for_tests(offset: usize) -> Self {
+        Self::Free { offset }
+    }
+
     /// Number of unknowns (and equations) of a node.
     pub const LEN: usize = 6;
     /// First unknown and first equilibrium equation (forces, then moments).

@@ -391,6 +391,20 @@ impl System {
                     .aero
                     .as_ref()
                     .and_then(|af| af.flap.as_ref());
+                let stall = model.elements[e]
+                    .aero
+                    .as_ref()
+                    .and_then(|af| af.stall.clone());
+                if let Some(stall) = stall {
+                    components.push(Box::new(crate::aero::stall::OneraStall::new(
+                        e,
+                        k.clone(),
+                        a.clone(),
+                        stall,
+                        l.element(e),
+                        nodes_of(e, l),
+                    )));
+                }
                 components.push(Box::new(PetersAirloads::new(
                     e,
                     k.clone(),

@@ -1,0 +1,506 @@
+//! ONERA dynamic stall of the lift (theory.md §9, Petot form) on top of the Peters attached-flow
+//! airloads: two states per stalled element, the stall lift coefficient C_L2 and its rate.
+//!
+//! The attached part is the Peters model of §5 (its steady lift coefficient is a0 tan α + c_l0
+//! with α = atan(w_3/4 / V2)). The stall deficit is ΔC_L(α) = a0 tan α + c_l0 − C_L,s(α), the
+//! attached lift minus the static table, so that in a steady state C_L2 = −ΔC_L and the total lift
+//! returns the static table exactly (§9: "the same a0 as the Peters part"). In dimensional time
+//! (§9 eq. 9.2 with τ = ∫V2/b dt):
+//!
+//! C̈_L2 + a (V2/b) Ċ_L2 + r (V2/b)² C_L2 = −r (V2/b)² ΔC_L − e (V2/b) (dΔC_L/dα) α̇,
+//!
+//! a = a0 + a2 ΔC², √r = r0 + r2 ΔC², e = e2 ΔC². The stall lift ρ b V2² C_L2 acts like the
+//! circulatory lift: along B3 at the aerodynamic centre (so also in M_ref with the arm of L_c).
+//! Velocities are those the airloads see (relative to the air, gusts included).
+//!
+//! The Jacobian of this component is the complex-step derivative of its residual (exact to
+//! round-off; an analytic form is left for later, docs/theory-notes.md).
+
+use std::ops::Range;
+
+use nalgebra::Vector3;
+use num_complex::Complex64;
+
+use crate::aero::airloads::AeroConstants;
+use crate::beam::element::{var, ElementConstants, NX};
+use crate::error::ModelError;
+use crate::rotation::c_matrix;
+use crate::scalar::{mat3, Scalar};
+use crate::system::component::{Component, JacobianSink, Rows, StateView};
+use crate::system::layout::{ElementBlock, LayoutBuilder, NodeBlock};
+use crate::system::Inputs;
+
+/// A static lift curve C_L,s(α): a natural cubic spline through a table (α strictly increasing,
+/// radians), C² inside, continued linearly (with the end slope) outside.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticCurve {
+    alpha: Vec<f64>,
+    value: Vec<f64>,
+    /// Second derivatives at the knots (natural: zero at both ends).
+    curvature: Vec<f64>,
+}
+
+impl StaticCurve {
+    /// The spline through (`alpha` [rad], `value`). Errors: fewer than 4 points, lengths that
+    /// differ, values that are not finite, or angles not strictly increasing.
+    pub fn new(alpha: &[f64], value: &[f64]) -> Result<Self, String> {
+        let n = alpha.len();
+        if n < 4 || value.len() != n {
+            return Err(format!(
+                "a static curve needs at least 4 points and as many values as angles (got {} angles, {} values)",
+                n,
+                value.len()
+            ));
+        }
+        if alpha.iter().chain(value).any(|v| !v.is_finite()) {
+            return Err("the static curve has a value that is not finite".into());
+        }
+        if let Some(i) = (1..n).find(|&i| alpha[i] <= alpha[i - 1]) {
+            return Err(format!(
+                "the angles of a static curve must increase strictly; point {} ({:.4} deg) is not \
+                 above point {} ({:.4} deg)",
+                i + 1,
+                alpha[i].to_degrees(),
+                i,
+                alpha[i - 1].to_degrees()
+            ));
+        }
+        // Natural spline: tridiagonal system for the interior second derivatives.
+        let mut m = vec![0.0; n];
+        let (mut diag, mut rhs) = (vec![0.0; n], vec![0.0; n]);
+        let h: Vec<f64> = (0..n - 1).map(|i| alpha[i + 1] - alpha[i]).collect();
+        for i in 1..n - 1 {
+            diag[i] = 2.0 * (h[i - 1] + h[i]);
+            rhs[i] =
+                6.0 * ((value[i + 1] - value[i]) / h[i] - (value[i] - value[i - 1]) / h[i - 1]);
+        }
+        // Thomas algorithm on rows 1..n-1 (sub- and super-diagonals h[i-1], h[i]).
+        for i in 2..n - 1 {
+            let w = h[i - 1] / diag[i - 1];
+            diag[i] -= w * h[i - 1];
+            rhs[i] -= w * rhs[i - 1];
+        }
+        for i in (1..n - 1).rev() {
+            let next = if i + 1 < n - 1 { h[i] * m[i + 1] } else { 0.0 };
+            m[i] = (rhs[i] - next) / diag[i];
+        }
+        Ok(Self {
+            alpha: alpha.to_vec(),
+            value: value.to_vec(),
+            curvature: m,
+        })
+    }
+
+    /// The angle range of the table [rad].
+    pub fn range(&self) -> (f64, f64) {
+        (self.alpha[0], *self.alpha.last().unwrap())
+    }
+
+    /// C(α), generic (the interval is chosen by the real part, so complex steps differentiate it).
+    pub fn at<T: Scalar>(&self, alpha: T) -> T {
+        let n = self.alpha.len();
+        let a = alpha.re();
+        let (x, y, m) = (&self.alpha, &self.value, &self.curvature);
+        if a <= x[0] || a >= x[n - 1] {
+            let (i, j) = if a <= x[0] { (0, 1) } else { (n - 2, n - 1) };
+            let h = x[j] - x[i];
+            // End slope of the natural spline.
+            let slope = (y[j] - y[i]) / h
+                + if a <= x[0] {
+                    -h * (2.0 * m[i] + m[j]) / 6.0
+                } else {
+                    h * (m[i] + 2.0 * m[j]) / 6.0
+                };
+            let (x0, y0) = if a <= x[0] {
+                (x[0], y[0])
+            } else {
+                (x[n - 1], y[n - 1])
+            };
+            return T::of(y0) + (alpha - T::of(x0)) * T::of(slope);
+        }
+        let i = match x.binary_search_by(|v| v.total_cmp(&a)) {
+            Ok(i) => i.min(n - 2),
+            Err(i) => i - 1,
+        };
+        let h = x[i + 1] - x[i];
+        let t1 = (T::of(x[i + 1]) - alpha) / T::of(h);
+        let t0 = (alpha - T::of(x[i])) / T::of(h);
+        t1 * T::of(y[i])
+            + t0 * T::of(y[i + 1])
+            + (t1 * t1 * t1 - t1) * T::of(m[i] * h * h / 6.0)
+            + (t0 * t0 * t0 - t0) * T::of(m[i + 1] * h * h / 6.0)
+    }
+}
+
+/// The ONERA stall-law constants of the lift (theory.md §9, reduced time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OneraLaws {
+    /// a = a0 + a2 ΔC².
+    pub a0: f64,
+    /// a2 of the damping law.
+    pub a2: f64,
+    /// √r = r0 + r2 ΔC².
+    pub r0: f64,
+    /// r2 of the stiffness law.
+    pub r2: f64,
+    /// e = e2 ΔC² (sources disagree: −0.6 or −0.07, theory §9).
+    pub e2: f64,
+}
+
+impl Default for OneraLaws {
+    /// The NACA 0012 lift values quoted in theory.md §9 (from McAlister, Lambert & Petot,
+    /// NASA TP-2399, 1984): a0 = 0.25, a2 = 0.1, r0 = 0.2, r2 = 0.1, e2 = −0.6 (unconfirmed).
+    fn default() -> Self {
+        Self {
+            a0: 0.25,
+            a2: 0.1,
+            r0: 0.2,
+            r2: 0.1,
+            e2: -0.6,
+        }
+    }
+}
+
+/// The dynamic-stall model of a lifting element: the static lift curve and the ONERA laws.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StallModel {
+    /// Static lift coefficient against the angle of attack.
+    pub lift: StaticCurve,
+    /// The stall laws.
+    pub laws: OneraLaws,
+}
+
+/// The ONERA stall states of one lifting element and the stall lift they carry (module notes).
+#[derive(Debug, Clone)]
+pub struct OneraStall {
+    element: usize,
+    constants: ElementConstants,
+    aero: AeroConstants,
+    model: StallModel,
+    block: ElementBlock,
+    nodes: [NodeBlock; 2],
+    states: Range<usize>,
+}
+
+impl OneraStall {
+    /// The stall of element `element` (the constants and airfoil of its Peters airloads).
+    pub fn new(
+        element: usize,
+        constants: ElementConstants,
+        aero: AeroConstants,
+        model: StallModel,
+        block: ElementBlock,
+        nodes: [NodeBlock; 2],
+    ) -> Self {
+        Self {
+            element,
+            constants,
+            aero,
+            model,
+            block,
+            nodes,
+            states: 0..0,
+        }
+    }
+
+    /// The 12 node-equilibrium contributions and the 2 stall rows from the element unknowns
+    /// `xe`, their rates, the stall states `q` = (C_L2, Ċ_L2) and their rates.
+    fn rows<T: Scalar>(
+        &self,
+        xe: &[T; NX],
+        xde: &[T; NX],
+        q: [T; 2],
+        qd: [T; 2],
+        inputs: &Inputs,
+        gust: &crate::aero::airloads::GustVelocity,
+    ) -> ([T; 12], [T; 2]) {
+        let k = &self.constants;
+        let a = &self.aero;
+        let v = |x: &[T; NX], i: usize| Vector3::new(x[i], x[i + 1], x[i + 2]);
+        let [m11, m12, m21, m22] = k.minv.each_ref().map(mat3::<T>);
+        let t = c_matrix(&v(xe, var::THETA)).transpose() * mat3::<T>(&k.c_ab);
+        let to_b = |w: &Vector3<f64>| t.transpose() * w.map(T::of);
+        let (p, h, pd, hd) = (v(xe, var::P), v(xe, var::H), v(xde, var::P), v(xde, var::H));
+        let vel = m11 * p + m12 * h - to_b(&gust.w);
+        let omg = m21 * p + m22 * h;
+        let veld = m11 * pd + m12 * hd - to_b(&gust.wdot);
+        let omgd = m21 * pd + m22 * hd;
+        let b = T::of(a.semichord);
+        let v2 = vel[1];
+        let e34 = T::of(a.semichord * 0.5 - a.d);
+        // Upwash at 3/4 chord and its rate; α = atan(w/V2), α̇ = (ẇ V2 − w V̇2)/(V2² + w²).
+        let w = -vel[2] + omg[0] * e34;
+        let wd = -veld[2] + omgd[0] * e34;
+        // The angle needs airflow: below 1 µm/s of V2 (a state without flow, e.g. the zero
+        // state the Jacobian pattern is taken at) the angle is taken at V2 = 1 µm/s.
+        let v2a = if v2.re() > 1e-6 { v2 } else { T::of(1e-6) };
+        let alpha = (w / v2a).atan();
+        let alpha_dot = (wd * v2a - w * veld[1]) / (v2a * v2a + w * w);
+        // Stall deficit ΔC = a0 tan α + c_l0 − C_L,s(α) (tan α = w/V2) and its slope.
+        let lin = T::of(a.lift_slope) * (w / v2a) + T::of(a.cl0);
+        let delta = lin - self.model.lift.at(alpha);
+        let step = T::of(1e-7);
+        // dΔC/dα by a central difference of the spline in α (the spline is C², the step is
+        // small against its knots; complex steps pass through).
+        let slope_static = (self.model.lift.at(alpha + step) - self.model.lift.at(alpha - step))
+            / (step * T::of(2.0));
+        let tan = alpha.tan();
+        let d_delta = T::of(a.lift_slope) * (T::one() + tan * tan) - slope_static;
+        let laws = &self.model.laws;
+        let d2 = delta * delta;
+        let damping = T::of(laws.a0) + T::of(laws.a2) * d2;
+        let root_r = T::of(laws.r0) + T::of(laws.r2) * d2;
+        let r = root_r * root_r;
+        let e = T::of(laws.e2) * d2;
+        let rate = v2 / b;
+        // The rows in reduced time (divided by U/b and (U/b)², U the flight speed, a constant),
+        // so that they weigh like the coefficients they balance, not like 100 times them.
+        let reference = (inputs.flight.speed() / a.semichord).max(1e-6);
+        let rows = [
+            (qd[0] - q[1]) * T::of(1.0 / reference),
+            (qd[1]
+                + damping * rate * q[1]
+                + r * rate * rate * (q[0] + delta)
+                + e * rate * d_delta * alpha_dot)
+                * T::of(1.0 / (reference * reference)),
+        ];
+        // Stall lift and its moment about the reference axis (the arm of L_c).
+        let rho = T::of(inputs.flight.air_density);
+        let lift = rho * b * v2 * v2 * q[0];
+        let fb = Vector3::new(T::zero(), T::zero(), lift);
+        let mb = Vector3::new(lift * T::of(a.ac_arm), T::zero(), T::zero());
+        let hl = T::of(0.5 * k.length * inputs.load_factor);
+        let fa = t * fb * hl;
+        let ma = t * mb * hl;
+        let mut eq = [T::zero(); 12];
+        for o in [0, 6] {
+            for i in 0..3 {
+                eq[o + i] = -fa[i];
+                eq[o + 3 + i] = -ma[i];
+            }
+        }
+        (eq, rows)
+    }
+
+    fn gust(&self, inputs: &Inputs) -> crate::aero::airloads::GustVelocity {
+        crate::aero::airloads::GustVelocity::at(inputs, &self.constants.midpoint)
+    }
+}
+
+impl Component for OneraStall {
+    fn name(&self) -> String {
+        format!("ONERA stall of element {}", self.element)
+    }
+
+    fn declare(&mut self, layout: &mut LayoutBuilder) -> Result<(), ModelError> {
+        self.states = layout.add_states(
+            format!("stall of element {}", self.element),
+            &["C_L2", "C_L2 rate"],
+            &[1.0, 1.0],
+            &[1.0, 1.0],
+        );
+        Ok(())
+    }
+
+    fn residual<T: Scalar>(
+        &self,
+        x: &StateView<'_, T>,
+        xdot: &StateView<'_, T>,
+        inputs: &Inputs,
+        r: &mut Rows<'_, T>,
+    ) {
+        let o = self.block.start();
+        let xe: [T; NX] = x.gather(o);
+        let xde: [T; NX] = xdot.gather(o);
+        let s = self.states.start;
+        let q = [x.get(s), x.get(s + 1)];
+        let qd = [xdot.get(s), xdot.get(s + 1)];
+        let (eq, rows) = self.rows(&xe, &xde, q, qd, inputs, &self.gust(inputs));
+        r.add_slice(self.nodes[0].start(), &eq[..6]);
+        r.add_slice(self.nodes[1].start(), &eq[6..]);
+        r.add_slice(s, &rows);
+    }
+
+    fn jacobians(
+        &self,
+        x: &StateView<'_, f64>,
+        xdot: &StateView<'_, f64>,
+        inputs: &Inputs,
+        jac: &mut JacobianSink<'_>,
+    ) {
+        // Complex-step derivatives of `rows` (exact to round-off) in the unknowns it reads.
+        let o = self.block.start();
+        let s = self.states.start;
+        let xe: [f64; NX] = x.gather(o);
+        let xde: [f64; NX] = xdot.gather(o);
+        let q = [x.get(s), x.get(s + 1)];
+        let qd = [xdot.get(s), xdot.get(s + 1)];
+        let gust = self.gust(inputs);
+        let c = |v: f64| Complex64::new(v, 0.0);
+        let h = 1e-30;
+        let node_row = |i: usize| self.nodes[i / 6].start() + i % 6;
+        let columns = (var::THETA..var::THETA + 3).chain(var::P..var::P + 6);
+        // (which array, index): 0 = xe, 1 = xde, 2 = q, 3 = qd.
+        let seeds: Vec<(usize, usize)> = columns
+            .clone()
+            .map(|i| (0, i))
+            .chain((var::P..var::P + 6).map(|i| (1, i)))
+            .chain((0..2).map(|i| (2, i)))
+            .chain((0..2).map(|i| (3, i)))
+            .collect();
+        for (which, i) in seeds {
+            let mut xc: [Complex64; NX] = xe.map(c);
+            let mut xdc: [Complex64; NX] = xde.map(c);
+            let mut qc = q.map(c);
+            let mut qdc = qd.map(c);
+            match which {
+                0 => xc[i].im = h,
+                1 => xdc[i].im = h,
+                2 => qc[i].im = h,
+                _ => qdc[i].im = h,
+            }
+            let (eq, rows) = self.rows(&xc, &xdc, qc, qdc, inputs, &gust);
+            let column = match which {
+                0 | 1 => o + i,
+                _ => s + i,
+            };
+            let rate = which == 1 || which == 3;
+            let mut put = |row: usize, v: f64| {
+                if rate {
+                    jac.dxdot(row, column, v)
+                } else {
+                    jac.dx(row, column, v)
+                }
+            };
+            // The loads depend on θ, P, H and C_L2 only; the stall rows on everything read.
+            if which == 0 || which == 2 {
+                for (k, v) in eq.iter().enumerate() {
+                    put(node_row(k), v.im / h);
+                }
+            }
+            for (k, v) in rows.iter().enumerate() {
+                put(s + k, v.im / h);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_spline_interpolates_is_smooth_and_continues_linearly() {
+        // Through points of sin: values at the knots exactly, and between them close to sin
+        // (natural-spline error for this spacing); the derivative is continuous at a knot.
+        let x: Vec<f64> = (0..9).map(|i| -0.4 + 0.1 * i as f64).collect();
+        let y: Vec<f64> = x.iter().map(|v| v.sin()).collect();
+        let s = StaticCurve::new(&x, &y).unwrap();
+        for (a, b) in x.iter().zip(&y) {
+            assert!((s.at(*a) - b).abs() < 1e-14);
+        }
+        assert!((s.at(0.05) - 0.05_f64.sin()).abs() < 1e-4);
+        let d = |a: f64| (s.at(a + 1e-7) - s.at(a - 1e-7)) / 2e-7;
+        assert!((d(0.1 - 1e-6) - d(0.1 + 1e-6)).abs() < 1e-4);
+        // Linear beyond the ends, with the end slope.
+        let slope = d(0.4 - 1e-6);
+        assert!((s.at(0.6) - s.at(0.4) - 0.2 * slope).abs() < 1e-6);
+    }
+
+    /// A NACA-0012-like static curve: exactly the attached Peters coefficient a0 tan α + c_l0
+    /// up to 12°, then a drop (a stall), in 1° steps from −20° to 30°.
+    pub(crate) fn stalled_curve(a0: f64, cl0: f64) -> StaticCurve {
+        let alpha: Vec<f64> = (-20..=30).map(|d| (d as f64).to_radians()).collect();
+        let cl: Vec<f64> = alpha
+            .iter()
+            .map(|&a| {
+                let lin = a0 * a.tan() + cl0;
+                let over = (a.abs() - 12f64.to_radians()).max(0.0);
+                lin - a.signum() * a0 * 1.5 * over
+            })
+            .collect();
+        StaticCurve::new(&alpha, &cl).unwrap()
+    }
+
+    #[test]
+    fn the_steady_state_returns_the_static_table_exactly() {
+        // theory §9: with the attached part the Peters model of the same a0, a steady state has
+        // C_L2 = −ΔC_L and the total lift coefficient is the table's, at any angle.
+        let (k, mut a) = crate::aero::airloads::tests::constants();
+        a.flap = None;
+        let model = StallModel {
+            lift: stalled_curve(a.lift_slope, a.cl0),
+            laws: OneraLaws::default(),
+        };
+        let stall = OneraStall::new(
+            0,
+            k.clone(),
+            a.clone(),
+            model.clone(),
+            crate::system::layout::ElementBlock::for_tests(0),
+            [
+                crate::system::layout::NodeBlock::for_tests(18),
+                crate::system::layout::NodeBlock::for_tests(24),
+            ],
+        );
+        // Momenta of a section moving at V = (0, U cos α, −U sin α) (B), Ω = 0: [P; H] = M [V; 0].
+        let mut minv = nalgebra::Matrix6::<f64>::zeros();
+        for (b, (i, j)) in k.minv.iter().zip([(0, 0), (0, 3), (3, 0), (3, 3)]) {
+            minv.fixed_view_mut::<3, 3>(i, j).copy_from(b);
+        }
+        let mass = minv.try_inverse().unwrap();
+        let inputs = crate::system::Inputs::steady(crate::system::FlightCondition {
+            velocity: Vector3::new(0.0, 30.0, 0.0),
+            angular_velocity: Vector3::zeros(),
+            air_density: 1.2,
+            gravity: Vector3::zeros(),
+        });
+        for deg in [4.0_f64, 14.0, 19.0, -16.0] {
+            let alpha = deg.to_radians();
+            let u = 30.0;
+            let v = nalgebra::Vector6::new(0.0, u * alpha.cos(), -u * alpha.sin(), 0.0, 0.0, 0.0);
+            let ph = mass * v;
+            let mut xe = [0.0; NX];
+            xe[var::THETA..var::THETA + 3].copy_from_slice(&[0.1, -0.2, 0.05]);
+            xe[var::P..var::P + 6].copy_from_slice(ph.as_slice());
+            let table = model.lift.at(alpha);
+            let lin = a.lift_slope * alpha.tan() + a.cl0;
+            let q = [table - lin, 0.0];
+            let (_, rows) = stall.rows(&xe, &[0.0; NX], q, [0.0; 2], &inputs, &Default::default());
+            assert!(
+                rows[0].abs() < 1e-14 && rows[1].abs() < 1e-9,
+                "{deg}: {rows:?}"
+            );
+            // Peters' steady lift (λ0 = 0) plus the stall lift is ρ b V2² C_L,s(α).
+            let vel = Vector3::new(v[0], v[1], v[2]);
+            let (fb, _) = crate::aero::airloads::section_loads(
+                &a,
+                1.2,
+                &vel,
+                &Vector3::zeros(),
+                &Vector3::zeros(),
+                &Vector3::zeros(),
+                0.0,
+                0.0,
+            );
+            let q_dyn = 1.2 * a.semichord * vel[1] * vel[1];
+            let total = (fb[2] + q_dyn * q[0]) / q_dyn;
+            assert!((total - table).abs() < 1e-12, "{deg}: {total} vs {table}");
+            if deg.abs() > 12.0 {
+                assert!(q[0].abs() > 0.05, "stalled at {deg}: {q:?}");
+            } else {
+                assert!(q[0].abs() < 1e-6, "attached at {deg}: {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn bad_tables_are_named() {
+        assert!(StaticCurve::new(&[0.0, 0.1, 0.1, 0.2], &[0.0; 4])
+            .unwrap_err()
+            .contains("increase strictly"));
+        assert!(StaticCurve::new(&[0.0, 0.1], &[0.0; 2])
+            .unwrap_err()
+            .contains("at least 4"));
+    }
+}

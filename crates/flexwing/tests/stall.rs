@@ -1,0 +1,192 @@
+//! ONERA dynamic stall (theory.md §9) on the shipped wing: the assembled Jacobian, the steady
+//! state at a stalled angle, and the attached-flow limit.
+
+mod common;
+use common::jacobian_errors;
+
+use flexwing::deck;
+use flexwing::static_solve::{self, SteadyParams};
+use flexwing::system::System;
+use flexwing::transient::{Transient, TransientParams};
+use flexwing::Model;
+
+/// The static curve of the tests: exactly the attached Peters coefficient a0 tan α (a0 = 2π,
+/// the shipped wing's, c_l0 = 0) up to 12°, then a drop of 1.5 a0 per radian beyond (a stall),
+/// from −20° to 30° in 1° steps.
+fn curve() -> (Vec<f64>, Vec<f64>) {
+    let a0 = 2.0 * std::f64::consts::PI;
+    (-20..=30)
+        .map(|d| {
+            let a = (d as f64).to_radians();
+            let over = (a.abs() - 12f64.to_radians()).max(0.0);
+            (d as f64, a0 * a.tan() - a.signum() * a0 * 1.5 * over)
+        })
+        .unzip()
+}
+
+/// The shipped wing with the stall table on its member, plus `--set` overrides.
+fn stalled_wing(overrides: &[&str]) -> Model {
+    let (alpha, cl) = curve();
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.17e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let text = format!(
+        "{}\n[members.wing.stall]\nalpha_deg = [{}]\ncl = [{}]\n",
+        deck::PATIL_WING,
+        list(&alpha),
+        list(&cl)
+    );
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    deck::parse_str(&text, "stalled-wing.toml", &o)
+        .unwrap()
+        .to_model()
+        .unwrap()
+}
+
+#[test]
+fn the_stalled_wing_jacobians_match_complex_step() {
+    let model = stalled_wing(&["flight.root_aoa_deg=15", "structure.stiffness_factor=100"]);
+    let system = System::new(&model).unwrap();
+    let x = static_solve::solve(&system, &SteadyParams::default(), None)
+        .unwrap()
+        .x;
+    let xd: Vec<f64> = (0..x.len())
+        .map(|i| 1e-3 * ((i % 5) as f64 - 2.0))
+        .collect();
+    let (ea, eb) = jacobian_errors(&system, system.operating_point(), &x, &xd);
+    assert!(ea < 1e-10 && eb < 1e-10, "{ea:e} {eb:e}");
+}
+
+#[test]
+fn a_stiff_wing_above_stall_settles_on_the_static_deficit() {
+    // ×1e4 stiffness at a 16° root angle: every section sees α ≈ 16°, so each stall state is
+    // C_L2 = −ΔC_L = C_L,s(16°) − a0 tan 16° = −1.5 a0 (16° − 12°) = −0.658 (theory §9: the
+    // steady state returns the static table).
+    let model = stalled_wing(&["flight.root_aoa_deg=16", "structure.stiffness_factor=1e4"]);
+    let system = System::new(&model).unwrap();
+    let x = static_solve::solve(&system, &SteadyParams::default(), None)
+        .unwrap()
+        .x;
+    let expected = -1.5 * 2.0 * std::f64::consts::PI * 4f64.to_radians();
+    let mut seen = 0;
+    for (i, value) in x.iter().enumerate() {
+        let name = system.unknown_name(i);
+        if name.contains("C_L2") && !name.contains("rate") {
+            assert!(
+                (value - expected).abs() < 2e-3 * expected.abs(),
+                "{name}: {value} against {expected}"
+            );
+            seen += 1;
+        }
+    }
+    assert_eq!(
+        seen,
+        system.n_elements(),
+        "one stall state per lifting element"
+    );
+}
+
+#[test]
+fn below_stall_the_march_is_the_attached_flow_one() {
+    // At 2° the table is the attached coefficient itself, so ΔC_L is only the spline's error:
+    // the natural spline rings from the kink of the table at 12°, by a factor about 0.27 per
+    // knot, which leaves ΔC_L of order 1e-7 at 2-4° (a static tip offset of 2.4e-6 m, measured).
+    // About its own steady state the disturbed motion is the one of the wing without stall:
+    // measured 2.3e-6 of the amplitude, allowed 1e-5.
+    let run = |model: &Model| {
+        let system = System::new(model).unwrap();
+        let x0 = static_solve::solve(&system, &SteadyParams::default(), None)
+            .unwrap()
+            .x;
+        // The same push in both layouts: element centres lifted by 5 cm times their span
+        // fraction (the stall states come after the beam's unknowns).
+        let n = system.n_elements();
+        let mut start = x0.clone();
+        for e in 0..n {
+            start[system.layout().element(e).u() + 2] += 0.05 * (e as f64 + 0.5) / n as f64;
+        }
+        let march = Transient::new(&system).unwrap();
+        let params = TransientParams {
+            dt: 0.01,
+            steps: 100,
+            ..Default::default()
+        };
+        let tip = system.n_elements() - 1;
+        let mut h = Vec::new();
+        let u0 = system.element_state(&x0, tip).u[2];
+        march
+            .run(&start, &params, &mut |_, x| {
+                h.push(system.element_state(x, tip).u[2] - u0)
+            })
+            .unwrap();
+        h
+    };
+    let sets = ["flight.root_aoa_deg=2", "flight.speed=25"];
+    let with = run(&stalled_wing(&sets));
+    let without = run(&common::wing(&sets));
+    let amplitude = without
+        .iter()
+        .fold(0.0_f64, |m, v| m.max((v - without[0]).abs()));
+    let worst = with
+        .iter()
+        .zip(&without)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(amplitude > 1e-3, "{amplitude}");
+    assert!(worst < 1e-5 * amplitude, "{worst:e} against {amplitude:e}");
+}
+
+#[test]
+fn bad_stall_tables_are_deck_errors_naming_the_field() {
+    let deck_with = |table: &str| {
+        let text = format!("{}\n[members.wing.stall]\n{table}\n", deck::PATIL_WING);
+        deck::parse_str(&text, "stalled-wing.toml", &[]).and_then(|d| d.to_model())
+    };
+    let err = deck_with("alpha_deg = [0.0, 5.0, 5.0, 10.0]\ncl = [0.0, 0.5, 0.6, 1.0]")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("members.wing.stall.alpha_deg") && err.contains("increase strictly"),
+        "{err}"
+    );
+    let err = deck_with("alpha_deg = [0.0, 5.0, 10.0]\ncl = [0.0, 0.5, 1.0]")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("at least 4"), "{err}");
+    let err = deck_with("alpha_deg = [0.0, 5.0, 10.0, 15.0]\ncl = [0.0, 0.5, 1.0]")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("as many values"), "{err}");
+}
+
+#[test]
+fn the_stall_roots_of_a_stiff_stalled_wing_are_those_of_the_onera_law() {
+    // About the ×1e4 wing's steady state at 16° the sections barely move, so the stall states
+    // decouple: s² + a (V2/b) s + r (V2/b)² = 0 with ΔC = 1.5 a0 (4° in rad) = 0.658,
+    // a = 0.25 + 0.1 ΔC², √r = 0.2 + 0.1 ΔC², V2 = U cos 16°, b = 0.5 m (theory §9 laws, the
+    // deck's default NACA 0012 constants).
+    let model = stalled_wing(&["flight.root_aoa_deg=16", "structure.stiffness_factor=1e4"]);
+    let system = System::new(&model).unwrap();
+    let x = static_solve::solve(&system, &SteadyParams::default(), None)
+        .unwrap()
+        .x;
+    let dc = 1.5 * 2.0 * std::f64::consts::PI * 4f64.to_radians();
+    let (a, root_r) = (0.25 + 0.1 * dc * dc, 0.2 + 0.1 * dc * dc);
+    let rate = 25.0 * 16f64.to_radians().cos() / 0.5;
+    let (re, im) = (
+        -0.5 * a * rate,
+        (root_r * root_r * rate * rate - 0.25 * a * a * rate * rate).sqrt(),
+    );
+    let pencil =
+        flexwing::eigen::Pencil::at_steady_state(&system, &x, system.operating_point()).unwrap();
+    let s = flexwing::eigen::eigen_near(&pencil, num_complex::Complex64::new(re, im), 1)
+        .unwrap()
+        .remove(0)
+        .value;
+    assert!(
+        (s - num_complex::Complex64::new(re, im)).norm() < 0.01 * (re * re + im * im).sqrt(),
+        "{s} against {re} + {im}i"
+    );
+}
