@@ -95,6 +95,39 @@ impl GustVelocity {
     }
 }
 
+/// The motion of a section relative to the air, in B: the rotation T (B to a) and V − Tᵀw, Ω,
+/// V̇ − Tᵀẇ, Ω̇ from the element's momenta and their rates (§5.1, a gust as in [`GustVelocity`]).
+pub(crate) struct RelativeMotion<T: Scalar> {
+    /// T = C(θ)ᵀ C^ab, B-components to a-components.
+    pub t: Matrix3<T>,
+    /// Velocity relative to the air, V − Tᵀw.
+    pub vel: Vector3<T>,
+    /// Angular velocity Ω.
+    pub omg: Vector3<T>,
+    /// Component rate of the relative velocity, V̇ − Tᵀẇ.
+    pub veld: Vector3<T>,
+    /// Component rate Ω̇.
+    pub omgd: Vector3<T>,
+}
+
+impl<T: Scalar> RelativeMotion<T> {
+    /// From the element unknowns `x`, their rates `xdot` and the gust at the element.
+    pub(crate) fn of(k: &ElementConstants, x: &[T], xdot: &[T], gust: &GustVelocity) -> Self {
+        let [m11, m12, m21, m22] = k.minv.each_ref().map(mat3::<T>);
+        let (p, h, pd, hd) = (v(x, var::P), v(x, var::H), v(xdot, var::P), v(xdot, var::H));
+        let t = c_matrix(&v(x, var::THETA)).transpose() * mat3::<T>(&k.c_ab);
+        // Velocities relative to the air: minus the gust, resolved in B.
+        let to_b = |w: &Vector3<f64>| t.transpose() * w.map(T::of);
+        Self {
+            vel: m11 * p + m12 * h - to_b(&gust.w),
+            omg: m21 * p + m22 * h,
+            veld: m11 * pd + m12 * hd - to_b(&gust.wdot),
+            omgd: m21 * pd + m22 * hd,
+            t,
+        }
+    }
+}
+
 /// The smooth |δ| of the flap drag and its derivative.
 fn smooth_abs<T: Scalar>(delta: T) -> (T, T) {
     let eps = T::of(FLAP_DRAG_SMOOTHING);
@@ -217,15 +250,13 @@ pub fn residual<T: Scalar>(
     inflow: &mut [T],
 ) {
     let n = a.states();
-    let [m11, m12, m21, m22] = k.minv.each_ref().map(mat3::<T>);
-    let (p, h, pd, hd) = (v(x, var::P), v(x, var::H), v(xdot, var::P), v(xdot, var::H));
-    let t = c_matrix(&v(x, var::THETA)).transpose() * mat3::<T>(&k.c_ab);
-    // Velocities relative to the air: minus the gust, resolved in B.
-    let to_b = |w: &Vector3<f64>| t.transpose() * w.map(T::of);
-    let vel = m11 * p + m12 * h - to_b(&gust.w);
-    let omg = m21 * p + m22 * h;
-    let veld = m11 * pd + m12 * hd - to_b(&gust.wdot);
-    let omgd = m21 * pd + m22 * hd;
+    let RelativeMotion {
+        t,
+        vel,
+        omg,
+        veld,
+        omgd,
+    } = RelativeMotion::of(k, x, xdot, gust);
     let mut lambda0 = T::zero();
     for (l, bi) in lambda.iter().zip(a.inflow.b.iter()) {
         lambda0 += *l * T::of(0.5 * bi);

@@ -24,8 +24,7 @@ use num_complex::Complex64;
 use crate::aero::airloads::AeroConstants;
 use crate::beam::element::{var, ElementConstants, NX};
 use crate::error::ModelError;
-use crate::rotation::c_matrix;
-use crate::scalar::{mat3, Scalar};
+use crate::scalar::Scalar;
 use crate::system::component::{Component, JacobianSink, Rows, StateView};
 use crate::system::layout::{ElementBlock, LayoutBuilder, NodeBlock};
 use crate::system::Inputs;
@@ -216,15 +215,13 @@ impl OneraStall {
     ) -> ([T; 12], [T; 2]) {
         let k = &self.constants;
         let a = &self.aero;
-        let v = |x: &[T; NX], i: usize| Vector3::new(x[i], x[i + 1], x[i + 2]);
-        let [m11, m12, m21, m22] = k.minv.each_ref().map(mat3::<T>);
-        let t = c_matrix(&v(xe, var::THETA)).transpose() * mat3::<T>(&k.c_ab);
-        let to_b = |w: &Vector3<f64>| t.transpose() * w.map(T::of);
-        let (p, h, pd, hd) = (v(xe, var::P), v(xe, var::H), v(xde, var::P), v(xde, var::H));
-        let vel = m11 * p + m12 * h - to_b(&gust.w);
-        let omg = m21 * p + m22 * h;
-        let veld = m11 * pd + m12 * hd - to_b(&gust.wdot);
-        let omgd = m21 * pd + m22 * hd;
+        let crate::aero::airloads::RelativeMotion {
+            t,
+            vel,
+            omg,
+            veld,
+            omgd,
+        } = crate::aero::airloads::RelativeMotion::of(k, xe, xde, gust);
         let b = T::of(a.semichord);
         let v2 = vel[1];
         let e34 = T::of(a.semichord * 0.5 - a.d);
