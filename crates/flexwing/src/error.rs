@@ -82,6 +82,10 @@ pub enum SolveError {
     /// The eigen-solver failed.
     #[error("eigenvalue solve failed: {0}")]
     Eigen(String),
+    /// A converged state lies outside the range in which a model holds (e.g. an angle of attack
+    /// beyond a stall table): not an answer.
+    #[error("the solution left the range of a model: {0}")]
+    OutsideModel(String),
     /// A solver setting or input is invalid (says which and why).
     #[error("invalid input: {0}")]
     BadInput(String),

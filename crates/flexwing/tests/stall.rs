@@ -190,3 +190,16 @@ fn the_stall_roots_of_a_stiff_stalled_wing_are_those_of_the_onera_law() {
         "{s} against {re} + {im}i"
     );
 }
+
+#[test]
+fn a_state_beyond_the_stall_table_is_an_error_not_an_answer() {
+    // The table ends at 30°; a stiff wing at a 35° root angle has no answer inside it.
+    let model = stalled_wing(&["flight.root_aoa_deg=35", "structure.stiffness_factor=1e4"]);
+    let system = System::new(&model).unwrap();
+    let err = static_solve::solve(&system, &SteadyParams::default(), None).unwrap_err();
+    assert!(
+        matches!(err, flexwing::SolveError::OutsideModel(_))
+            && err.to_string().contains("lift table"),
+        "{err}"
+    );
+}

@@ -318,6 +318,33 @@ impl Component for OneraStall {
         r.add_slice(s, &rows);
     }
 
+    fn check_range(&self, x: &StateView<'_, f64>, inputs: &Inputs) -> Result<(), String> {
+        let xe: [f64; NX] = x.gather(self.block.start());
+        let m = crate::aero::airloads::RelativeMotion::of(
+            &self.constants,
+            &xe,
+            &[0.0; NX],
+            &self.gust(inputs),
+        );
+        let v2 = m.vel[1];
+        if v2 <= 1e-6 {
+            return Ok(());
+        }
+        let w = -m.vel[2] + m.omg[0] * (0.5 * self.aero.semichord - self.aero.d);
+        let alpha = (w / v2).atan();
+        let (lo, hi) = self.model.lift.range();
+        if alpha < lo || alpha > hi {
+            return Err(format!(
+                "the angle of attack {:.2} deg is outside its static lift table ({:.1} to {:.1} \
+                 deg): extend the table (members.NAME.stall.alpha_deg)",
+                alpha.to_degrees(),
+                lo.to_degrees(),
+                hi.to_degrees()
+            ));
+        }
+        Ok(())
+    }
+
     fn jacobians(
         &self,
         x: &StateView<'_, f64>,

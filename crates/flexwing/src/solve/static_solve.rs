@@ -305,6 +305,7 @@ pub fn solve_with(
         }
     }
     system.check_chord_correction(&x)?;
+    system.check_ranges(&x, inputs)?;
     let mut r = vec![0.0; system.len()];
     SteadyProblem::new(system, at(1.0)).residual(&x, &mut r);
     let residual_norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));

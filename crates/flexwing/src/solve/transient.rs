@@ -581,6 +581,7 @@ impl Transient {
             }
         };
         self.system.check_chord_correction(&y)?;
+        self.system.check_ranges(&y, &problem.inputs)?;
         // The rates at the end of the step, for the next generalised-α step (and a restart).
         let rate: Vec<f64> = (0..n)
             .map(|i| {

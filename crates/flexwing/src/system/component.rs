@@ -213,6 +213,13 @@ pub trait Component: std::fmt::Debug + Send + Sync {
         inputs: &Inputs,
         jac: &mut JacobianSink<'_>,
     );
+
+    /// Checks a converged state against the range in which the component's model holds (e.g.
+    /// the angles of a stall table); the error says what is outside. Default: no range.
+    fn check_range(&self, x: &StateView<'_, f64>, inputs: &Inputs) -> Result<(), String> {
+        let _ = (x, inputs);
+        Ok(())
+    }
 }
 
 /// The object-safe form of [`Component`] that a system stores; implemented for every component.
@@ -240,9 +247,13 @@ pub(crate) trait DynComponent: std::fmt::Debug + Send + Sync {
         inputs: &Inputs,
         jac: &mut JacobianSink<'_>,
     );
+    fn check_range(&self, x: &StateView<'_, f64>, inputs: &Inputs) -> Result<(), String>;
 }
 
 impl<C: Component> DynComponent for C {
+    fn check_range(&self, x: &StateView<'_, f64>, inputs: &Inputs) -> Result<(), String> {
+        Component::check_range(self, x, inputs)
+    }
     fn name(&self) -> String {
         Component::name(self)
     }

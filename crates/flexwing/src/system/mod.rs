@@ -738,6 +738,18 @@ impl System {
         self.layout.rotation_indices()
     }
 
+    /// Checks a converged state `x` at `inputs` against the range of every component's model
+    /// (e.g. the angles of a stall table): [`SolveError::OutsideModel`] naming the first that is
+    /// left.
+    pub fn check_ranges(&self, x: &[f64], inputs: &Inputs) -> Result<(), SolveError> {
+        let view = StateView::new(x, self.layout.column_scale());
+        for c in &self.components {
+            c.check_range(&view, inputs)
+                .map_err(|e| SolveError::OutsideModel(format!("{}: {e}", c.name())))?;
+        }
+        Ok(())
+    }
+
     /// An error if the bending correction of any element of the (scaled) state `x` turns its
     /// chord by more than [`CHORD_CORRECTION_LIMIT`](crate::beam::element::CHORD_CORRECTION_LIMIT)
     /// (the mesh is too coarse for the correction at this load). Solvers call this on every state
