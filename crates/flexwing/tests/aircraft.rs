@@ -231,6 +231,35 @@ fn the_free_spectrum_has_three_neutral_motions_and_no_false_instability() {
 }
 
 #[test]
+fn the_split_zero_root_is_never_the_spiral() {
+    // The stiffened (x5) aircraft at 27.5-32.5 m/s: the defective zero root comes out of the
+    // Krylov search split by up to 5e-5 rad/s, which a neutral threshold of 1e-5 once filed as
+    // the spiral (Fig. 13 drew -2.7e-5 at 30 m/s instead of +0.0158). Three neutral roots, and a
+    // spiral of the size the corrected run gives (+0.0236, +0.0158, +0.0097; unstable, slow).
+    let model = aircraft(&["structure.stiffness_factor=5"]);
+    let ff = FreeFlight::new(&model, &SystemOptions::default()).unwrap();
+    let inputs = ff.trim_system.operating_point().clone();
+    for (speed, spiral) in [(27.5, 0.0236), (30.0, 0.0158), (32.5, 0.0097)] {
+        let t = ff
+            .trim(&inputs.at_speed(speed), &SteadyParams::default(), None)
+            .unwrap();
+        let modes = ff.flight_modes(&t, 40).unwrap();
+        let neutral = modes
+            .iter()
+            .filter(|m| m.name == FlightModeKind::Neutral)
+            .count();
+        assert_eq!(neutral, 3, "{speed} m/s");
+        let s = flexwing::flight::first_of(&modes, FlightModeKind::Spiral)
+            .unwrap()
+            .eigenvalue;
+        assert!(
+            (s.re - spiral).abs() < 5e-4 && s.im.abs() < 1e-9,
+            "{speed} m/s: spiral {s}"
+        );
+    }
+}
+
+#[test]
 fn trim_and_dynamics_jacobians_match_complex_step() {
     // The new terms (control equations, trim rows, the follower thrust and the dead side force,
     // the elevator flap in the tail airloads, the free nodes) at a perturbed trimmed state.
