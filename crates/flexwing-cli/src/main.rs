@@ -185,8 +185,9 @@ pub struct SimulateArgs {
     /// Length of the march [s] (default: --steps times --dt).
     #[arg(long)]
     pub time: Option<f64>,
-    /// Adaptive steps: the local error allowed per step in each differential unknown (relative
-    /// to max(1, |x|) in the scaled units of theory §3.8, e.g. 1e-6); --dt is the first step.
+    /// Adaptive steps: the local error allowed per step in each element displacement and
+    /// rotation parameter (relative to max(1, |x|) in the scaled units of theory §3.8, e.g.
+    /// 1e-6); --dt is the first step.
     /// Still young: right after a large release the steps can shrink until Newton fails (the
     /// history up to there is kept); a looser tolerance or a fixed --dt then.
     #[arg(long)]

@@ -228,49 +228,59 @@ pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-/// Parse `--gust W0,H[,T0]` into an upward 1-cos gust.
-fn parse_gust(spec: &str) -> Result<flexwing::gust::Gust> {
+/// The two or three comma-separated fields of `flag`'s value `spec`; the error shows the
+/// expected `form`.
+fn spec_fields<'a>(flag: &'a str, spec: &'a str, form: &str) -> Result<Vec<&'a str>> {
     let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
     if !(2..=3).contains(&parts.len()) {
-        bail!(
-            "--gust: expected W0,H or W0,H,T0 (peak m/s, gradient length m, start s), got `{spec}`"
-        );
+        bail!("{flag}: expected {form}, got `{spec}`");
     }
-    let num_of = |s: &str, what: &str| -> Result<f64> {
-        s.parse::<f64>()
-            .with_context(|| format!("--gust: the {what} `{s}` is not a number"))
-    };
-    let amplitude = num_of(parts[0], "peak velocity")?;
-    let length = num_of(parts[1], "gradient length")?;
+    Ok(parts)
+}
+
+/// Field `s` of `flag` as a number, named `what` in the error.
+fn spec_number(flag: &str, what: &str, s: &str) -> Result<f64> {
+    s.parse::<f64>()
+        .with_context(|| format!("{flag}: the {what} `{s}` is not a number"))
+}
+
+/// Parse `--gust W0,H[,T0]` into an upward 1-cos gust.
+fn parse_gust(spec: &str) -> Result<flexwing::gust::Gust> {
+    let flag = "--gust";
+    let parts = spec_fields(
+        flag,
+        spec,
+        "W0,H or W0,H,T0 (peak m/s, gradient length m, start s)",
+    )?;
+    let amplitude = spec_number(flag, "peak velocity", parts[0])?;
+    let length = spec_number(flag, "gradient length", parts[1])?;
     let start = match parts.get(2) {
-        Some(t) => num_of(t, "start time")?,
+        Some(t) => spec_number(flag, "start time", t)?,
         None => 0.1,
     };
     let gust = flexwing::gust::Gust::vertical(amplitude, length, start);
-    gust.check().map_err(|e| anyhow::anyhow!("--gust: {e}"))?;
+    gust.check().map_err(|e| anyhow::anyhow!("{flag}: {e}"))?;
     Ok(gust)
 }
 
 /// Parse `--turbulence SIGMA,L[,SEED]` into vertical Dryden turbulence.
 fn parse_turbulence(spec: &str) -> Result<flexwing::turbulence::Turbulence> {
-    let parts: Vec<&str> = spec.split(',').map(str::trim).collect();
-    if !(2..=3).contains(&parts.len()) {
-        bail!("--turbulence: expected SIGMA,L or SIGMA,L,SEED (RMS m/s, scale length m, seed), got `{spec}`");
-    }
-    let num_of = |s: &str, what: &str| -> Result<f64> {
-        s.parse::<f64>()
-            .with_context(|| format!("--turbulence: the {what} `{s}` is not a number"))
-    };
-    let sigma = num_of(parts[0], "RMS velocity")?;
-    let length = num_of(parts[1], "scale length")?;
+    let flag = "--turbulence";
+    let parts = spec_fields(
+        flag,
+        spec,
+        "SIGMA,L or SIGMA,L,SEED (RMS m/s, scale length m, seed)",
+    )?;
+    let sigma = spec_number(flag, "RMS velocity", parts[0])?;
+    let length = spec_number(flag, "scale length", parts[1])?;
     let seed = match parts.get(2) {
         Some(s) => s
             .parse::<u64>()
-            .with_context(|| format!("--turbulence: the seed `{s}` is not a whole number"))?,
+            .with_context(|| format!("{flag}: the seed `{s}` is not a whole number"))?,
         None => 1,
     };
     flexwing::turbulence::Turbulence::dryden(sigma, length, seed)
-        .map_err(|e| anyhow::anyhow!("--turbulence: {e}"))
+        .map_err(|e| anyhow::anyhow!("{flag}: {e}"))
 }
 
 /// The number of fixed steps and the length [s] of the march: --time over --dt, or --steps.

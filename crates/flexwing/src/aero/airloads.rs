@@ -97,6 +97,7 @@ impl GustVelocity {
 
 /// The motion of a section relative to the air, in B: the rotation T (B to a) and V − Tᵀw, Ω,
 /// V̇ − Tᵀẇ, Ω̇ from the element's momenta and their rates (§5.1, a gust as in [`GustVelocity`]).
+#[derive(Clone, Copy)]
 pub(crate) struct RelativeMotion<T: Scalar> {
     /// T = C(θ)ᵀ C^ab, B-components to a-components.
     pub t: Matrix3<T>,
@@ -125,6 +126,16 @@ impl<T: Scalar> RelativeMotion<T> {
             omgd: m21 * pd + m22 * hd,
             t,
         }
+    }
+
+    /// The upwash at the 3/4-chord point, w = −V3 + Ω1 e_3/4 (§5.1), relative to the air.
+    pub(crate) fn upwash(&self, a: &AeroConstants) -> T {
+        -self.vel[2] + self.omg[0] * T::of(a.e34())
+    }
+
+    /// Its component rate ẇ = −V̇3 + Ω̇1 e_3/4.
+    pub(crate) fn upwash_rate(&self, a: &AeroConstants) -> T {
+        -self.veld[2] + self.omgd[0] * T::of(a.e34())
     }
 }
 
@@ -250,13 +261,14 @@ pub fn residual<T: Scalar>(
     inflow: &mut [T],
 ) {
     let n = a.states();
+    let motion = RelativeMotion::of(k, x, xdot, gust);
     let RelativeMotion {
         t,
         vel,
         omg,
         veld,
         omgd,
-    } = RelativeMotion::of(k, x, xdot, gust);
+    } = motion;
     let mut lambda0 = T::zero();
     for (l, bi) in lambda.iter().zip(a.inflow.b.iter()) {
         lambda0 += *l * T::of(0.5 * bi);
@@ -271,7 +283,7 @@ pub fn residual<T: Scalar>(
             eq[o + 3 + i] -= ma[i];
         }
     }
-    let wdot = -veld[2] + omgd[0] * T::of(a.e34());
+    let wdot = motion.upwash_rate(a);
     let v2b = vel[1] / T::of(a.semichord);
     for (i, out) in inflow.iter_mut().enumerate().take(n) {
         let mut r = lambda[i] * v2b - wdot * T::of(a.inflow.c[i]);

@@ -21,6 +21,13 @@ pub const MAX_GRADIENT_LENGTH: f64 = 5_000.0;
 /// at sea level; 100 m/s is beyond any atmosphere.
 pub const MAX_GUST_VELOCITY: f64 = 100.0;
 
+/// How far a field frozen in the air has travelled past the undeformed point `point` (a) of a
+/// structure flying at `flight`, `time` after it passed the origin of frame a [m]:
+/// ξ = U t + d·r (module notes).
+pub(crate) fn travelled(time: f64, point: &Vector3<f64>, flight: &FlightCondition) -> f64 {
+    flight.speed() * time + flight.direction().dot(point)
+}
+
 /// A discrete 1-cos gust (module notes).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Gust {
@@ -92,7 +99,7 @@ impl Gust {
         flight: &FlightCondition,
     ) -> (Vector3<f64>, Vector3<f64>) {
         let speed = flight.speed();
-        let xi = speed * (time - self.start_time) + flight.direction().dot(point);
+        let xi = travelled(time - self.start_time, point, flight);
         let h = self.gradient_length;
         if !(0.0..=2.0 * h).contains(&xi) {
             return (Vector3::zeros(), Vector3::zeros());
@@ -101,12 +108,6 @@ impl Gust {
         let w = 0.5 * self.amplitude * (1.0 - phase.cos());
         let wdot = 0.5 * self.amplitude * phase.sin() * std::f64::consts::PI * speed / h;
         (self.direction * w, self.direction * wdot)
-    }
-
-    /// How long the structure is inside the gust [s]: 2H / U (plus the time the gust takes to
-    /// cross the structure, which the caller adds).
-    pub fn duration(&self, flight: &FlightCondition) -> f64 {
-        2.0 * self.gradient_length / flight.speed().max(f64::MIN_POSITIVE)
     }
 }
 

@@ -97,6 +97,11 @@ impl StaticCurve {
 
     /// C(α), generic (the interval is chosen by the real part, so complex steps differentiate it).
     pub fn at<T: Scalar>(&self, alpha: T) -> T {
+        self.value_and_slope(alpha).0
+    }
+
+    /// C(α) and dC/dα, generic like [`StaticCurve::at`].
+    pub fn value_and_slope<T: Scalar>(&self, alpha: T) -> (T, T) {
         let n = self.alpha.len();
         let a = alpha.re();
         let (x, y, m) = (&self.alpha, &self.value, &self.curvature);
@@ -115,7 +120,7 @@ impl StaticCurve {
             } else {
                 (x[n - 1], y[n - 1])
             };
-            return T::of(y0) + (alpha - T::of(x0)) * T::of(slope);
+            return (T::of(y0) + (alpha - T::of(x0)) * T::of(slope), T::of(slope));
         }
         let i = match x.binary_search_by(|v| v.total_cmp(&a)) {
             Ok(i) => i.min(n - 2),
@@ -124,10 +129,16 @@ impl StaticCurve {
         let h = x[i + 1] - x[i];
         let t1 = (T::of(x[i + 1]) - alpha) / T::of(h);
         let t0 = (alpha - T::of(x[i])) / T::of(h);
-        t1 * T::of(y[i])
+        let value = t1 * T::of(y[i])
             + t0 * T::of(y[i + 1])
             + (t1 * t1 * t1 - t1) * T::of(m[i] * h * h / 6.0)
-            + (t0 * t0 * t0 - t0) * T::of(m[i + 1] * h * h / 6.0)
+            + (t0 * t0 * t0 - t0) * T::of(m[i + 1] * h * h / 6.0);
+        // dt1/dα = −1/h, dt0/dα = 1/h.
+        let three = T::of(3.0);
+        let slope = T::of((y[i + 1] - y[i]) / h)
+            - (three * t1 * t1 - T::one()) * T::of(m[i] * h / 6.0)
+            + (three * t0 * t0 - T::one()) * T::of(m[i + 1] * h / 6.0);
+        (value, slope)
     }
 }
 
@@ -215,19 +226,13 @@ impl OneraStall {
     ) -> ([T; 12], [T; 2]) {
         let k = &self.constants;
         let a = &self.aero;
-        let crate::aero::airloads::RelativeMotion {
-            t,
-            vel,
-            omg,
-            veld,
-            omgd,
-        } = crate::aero::airloads::RelativeMotion::of(k, xe, xde, gust);
+        let motion = crate::aero::airloads::RelativeMotion::of(k, xe, xde, gust);
+        let (t, vel, veld) = (motion.t, motion.vel, motion.veld);
         let b = T::of(a.semichord);
         let v2 = vel[1];
-        let e34 = T::of(a.semichord * 0.5 - a.d);
         // Upwash at 3/4 chord and its rate; α = atan(w/V2), α̇ = (ẇ V2 − w V̇2)/(V2² + w²).
-        let w = -vel[2] + omg[0] * e34;
-        let wd = -veld[2] + omgd[0] * e34;
+        let w = motion.upwash(a);
+        let wd = motion.upwash_rate(a);
         // The angle needs airflow: below 1 µm/s of V2 (a state without flow, e.g. the zero
         // state the Jacobian pattern is taken at) the angle is taken at V2 = 1 µm/s.
         let v2a = if v2.re() > 1e-6 { v2 } else { T::of(1e-6) };
@@ -235,12 +240,8 @@ impl OneraStall {
         let alpha_dot = (wd * v2a - w * veld[1]) / (v2a * v2a + w * w);
         // Stall deficit ΔC = a0 tan α + c_l0 − C_L,s(α) (tan α = w/V2) and its slope.
         let lin = T::of(a.lift_slope) * (w / v2a) + T::of(a.cl0);
-        let delta = lin - self.model.lift.at(alpha);
-        let step = T::of(1e-7);
-        // dΔC/dα by a central difference of the spline in α (the spline is C², the step is
-        // small against its knots; complex steps pass through).
-        let slope_static = (self.model.lift.at(alpha + step) - self.model.lift.at(alpha - step))
-            / (step * T::of(2.0));
+        let (static_lift, slope_static) = self.model.lift.value_and_slope(alpha);
+        let delta = lin - static_lift;
         let tan = alpha.tan();
         let d_delta = T::of(a.lift_slope) * (T::one() + tan * tan) - slope_static;
         let laws = &self.model.laws;
@@ -330,8 +331,7 @@ impl Component for OneraStall {
         if v2 <= 1e-6 {
             return Ok(());
         }
-        let w = -m.vel[2] + m.omg[0] * (0.5 * self.aero.semichord - self.aero.d);
-        let alpha = (w / v2).atan();
+        let alpha = (m.upwash(&self.aero) / v2).atan();
         let (lo, hi) = self.model.lift.range();
         if alpha < lo || alpha > hi {
             return Err(format!(
@@ -363,10 +363,9 @@ impl Component for OneraStall {
         let c = |v: f64| Complex64::new(v, 0.0);
         let h = 1e-30;
         let node_row = |i: usize| self.nodes[i / 6].start() + i % 6;
-        let columns = (var::THETA..var::THETA + 3).chain(var::P..var::P + 6);
         // (which array, index): 0 = xe, 1 = xde, 2 = q, 3 = qd.
-        let seeds: Vec<(usize, usize)> = columns
-            .clone()
+        let seeds: Vec<(usize, usize)> = (var::THETA..var::THETA + 3)
+            .chain(var::P..var::P + 6)
             .map(|i| (0, i))
             .chain((var::P..var::P + 6).map(|i| (1, i)))
             .chain((0..2).map(|i| (2, i)))
@@ -425,6 +424,11 @@ mod tests {
         }
         assert!((s.at(0.05) - 0.05_f64.sin()).abs() < 1e-4);
         let d = |a: f64| (s.at(a + 1e-7) - s.at(a - 1e-7)) / 2e-7;
+        // The analytic slope against a central difference, inside and beyond the table.
+        for a in [-0.55, -0.33, 0.05, 0.1, 0.27, 0.5] {
+            let (_, slope) = s.value_and_slope(a);
+            assert!((slope - d(a)).abs() < 1e-6, "{a}: {slope} vs {}", d(a));
+        }
         assert!((d(0.1 - 1e-6) - d(0.1 + 1e-6)).abs() < 1e-4);
         // Linear beyond the ends, with the end slope.
         let slope = d(0.4 - 1e-6);

@@ -125,10 +125,8 @@ impl Turbulence {
         point: &Vector3<f64>,
         flight: &FlightCondition,
     ) -> (Vector3<f64>, Vector3<f64>) {
-        let speed = flight.speed();
-        let xi = speed * time + flight.direction().dot(point);
-        let (w, dw) = self.at_distance(xi);
-        (self.direction * w, self.direction * (dw * speed))
+        let (w, dw) = self.at_distance(crate::aero::gust::travelled(time, point, flight));
+        (self.direction * w, self.direction * (dw * flight.speed()))
     }
 }
 

@@ -397,6 +397,19 @@ impl Pencil {
     }
 }
 
+/// `factor(shift)`, or, when that matrix is singular (a root at the shift), `factor(beside)`,
+/// with the shift that was used; the error at `shift` if both are singular.
+fn factor_near<L>(
+    shift: Complex64,
+    beside: Complex64,
+    factor: impl Fn(Complex64) -> Result<L, SolveError>,
+) -> Result<(L, Complex64), SolveError> {
+    match factor(shift) {
+        Ok(lu) => Ok((lu, shift)),
+        Err(e) => factor(beside).map(|lu| (lu, beside)).map_err(|_| e),
+    }
+}
+
 /// The `count` eigenvalues of the pencil nearest the (complex) shift, by shift-invert Krylov-Schur.
 ///
 /// Every pair returned has passed a residual check ([`MAX_RELATIVE_RESIDUAL`]): faer's
@@ -418,27 +431,14 @@ pub fn eigen_near(
     // A real shift keeps the operator real: real Krylov-Schur costs a quarter of the complex one
     // and returns the conjugate pairs exactly conjugate.
     let (krylov, used): (Box<dyn KrylovSearch>, Complex64) = if shift.im == 0.0 {
-        match pencil.shifted_lu_real(shift.re) {
-            Ok(lu) => (Box::new(pencil.shift_invert(lu, pencil.b.clone())), shift),
-            Err(e) => match pencil.shifted_lu_real(beside.re) {
-                Ok(lu) => (Box::new(pencil.shift_invert(lu, pencil.b.clone())), beside),
-                Err(_) => return Err(e),
-            },
-        }
+        let (lu, used) = factor_near(shift, beside, |s| pencil.shifted_lu_real(s.re))?;
+        (Box::new(pencil.shift_invert(lu, pencil.b.clone())), used)
     } else {
-        match pencil.shifted_lu(shift) {
-            Ok(lu) => (
-                Box::new(pencil.shift_invert(lu, pencil.b_complex.clone())),
-                shift,
-            ),
-            Err(e) => match pencil.shifted_lu(beside) {
-                Ok(lu) => (
-                    Box::new(pencil.shift_invert(lu, pencil.b_complex.clone())),
-                    beside,
-                ),
-                Err(_) => return Err(e),
-            },
-        }
+        let (lu, used) = factor_near(shift, beside, |s| pencil.shifted_lu(s))?;
+        (
+            Box::new(pencil.shift_invert(lu, pencil.b_complex.clone())),
+            used,
+        )
     };
     let mut found: Vec<Eigenpair> = Vec::new();
     let mut rejected = 0;

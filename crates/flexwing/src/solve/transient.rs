@@ -114,8 +114,9 @@ pub enum Scheme {
     /// ρ∞ is the spectral radius of the step at ωΔt → ∞ (1: the midpoint rule, no damping; 0:
     /// the highest frequencies removed in one step), and the damping of resolved modes is third
     /// order in ωΔt. Algebraic unknowns take their value at t_n + α_f Δt, as with `Theta`. The
-    /// rates ẋ_n are carried by the march ([`MarchState::rate`]); a first step without them is a
-    /// midpoint step. docs/theory-notes.md says why this is the default.
+    /// rates ẋ_n are carried by the march ([`MarchState::rate`]); a march without them starts
+    /// with two backward-Euler steps ([`Transient::advance`]). docs/theory-notes.md says why this
+    /// is the default.
     GeneralizedAlpha {
         /// Spectral radius at infinite frequency, in [0, 1].
         rho_inf: f64,
@@ -166,6 +167,12 @@ pub struct MarchState {
 }
 
 impl MarchState {
+    /// True while a generalised-α march has no rates yet, i.e. takes its backward-Euler
+    /// starting steps ([`Transient::advance`]).
+    fn starting(&self, scheme: Scheme) -> bool {
+        matches!(scheme, Scheme::GeneralizedAlpha { .. }) && self.rate.is_none()
+    }
+
     /// The start of a march from a consistent state at `time`, without history.
     pub fn start(time: f64, state: Vec<f64>) -> Self {
         Self {
@@ -441,8 +448,8 @@ impl Transient {
     /// values, algebraic ones their values where the scheme enforces the residual. `previous` (the
     /// state one step earlier, if known) gives the Newton guess q_{n+1} = 2 q_n − q_{n−1}, and is
     /// what BDF2 needs (without it, the step is backward Euler); BDF2 assumes the previous step
-    /// had the same `dt`. Generalised-α has no rates here, so its step is a midpoint step: march
-    /// with [`Transient::advance`] to keep them. `time` is the time at the start of the step.
+    /// had the same `dt`. Generalised-α has no rates here, so its step is a backward-Euler
+    /// starting step: march with [`Transient::advance`] to keep them. `time` is the time at the start of the step.
     /// After the step, rotation parameters past [`crate::rotation::CHART_SWITCH`] are in their
     /// other chart ([`System::switch_charts`]); `previous` may be in other charts than `state`,
     /// the step aligns a copy of it ([`System::align_charts`]).
@@ -507,7 +514,7 @@ impl Transient {
         // rigid constraints at second order, and the positions jump back in the first step),
         // the second gives rates of the consistent motion. Without history the step keeps no
         // rates, so that the next one is the second backward-Euler step.
-        let starting = matches!(scheme, Scheme::GeneralizedAlpha { .. }) && march.rate.is_none();
+        let starting = march.starting(scheme);
         let scheme = if starting { Scheme::Theta(1.0) } else { scheme };
         let keep_rates = !(starting && march.previous.is_none());
         let (mut ax, mut bx, mut cx, mut dx) =
@@ -838,9 +845,7 @@ impl Transient {
         for k in 0..params.steps {
             // A generalised-α march without history starts with two backward-Euler half steps
             // ([`Transient::advance`]), observed as one step.
-            let start = matches!(params.scheme, Scheme::GeneralizedAlpha { .. })
-                && march.rate.is_none()
-                && march.previous.is_none();
+            let start = march.starting(params.scheme) && march.previous.is_none();
             let result = if start {
                 let mut trial = march.clone();
                 let half = 0.5 * params.dt;
@@ -913,9 +918,7 @@ impl Transient {
                 }
             };
             // 2^p − 1: p = 2, or p = 1 for the backward-Euler start of generalised-α.
-            let richardson = if march.rate.is_none()
-                && matches!(params.scheme, Scheme::GeneralizedAlpha { .. })
-            {
+            let richardson = if march.starting(params.scheme) {
                 1.0
             } else {
                 3.0
@@ -964,8 +967,9 @@ impl Transient {
 /// Adaptive time-step control ([`TransientParams::adaptive`]).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct StepControl {
-    /// Local error allowed per step in each differential unknown, relative to max(1, |x|) in
-    /// the scaled units of theory §3.8.
+    /// Local error allowed per step in each element displacement and rotation parameter
+    /// (the error-controlled unknowns), relative to max(1, |x|) in the scaled units of theory
+    /// §3.8.
     pub tolerance: f64,
     /// Length of the march [s].
     pub duration: f64,
@@ -989,7 +993,8 @@ impl StepControl {
             Ok(())
         } else {
             Err(SolveError::BadInput(format!(
-                "adaptive steps need a positive tolerance and duration and 0 < dt_min <= dt_max                  (got {self:?})"
+                "adaptive steps need a positive tolerance and duration and 0 < dt_min <= dt_max \
+                 (got {self:?})"
             )))
         }
     }
