@@ -102,6 +102,11 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
                 r.failures.len() + r.points.len()
             ));
         }
+        if let Some(why) = r.unresolved() {
+            text.push_str(&format!(
+                "THE ANSWER IS UNKNOWN: {why}; the table below is what was found, not all there is\n"
+            ));
+        }
         text.push_str(&crossing_table(&r));
         if let Some(a) = r.range_advice() {
             text.push_str(&format!("{a}\n"));

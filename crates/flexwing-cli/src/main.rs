@@ -4,6 +4,7 @@
 mod aircraft_cmd;
 mod commands;
 mod flutter_cmd;
+mod lco_cmd;
 mod paper_data;
 mod plot;
 mod reproduce;
@@ -40,6 +41,10 @@ enum Command {
     Flutter(FlutterArgs),
     /// Time marching from the steady state, released along an aeroelastic mode (decay, growth, LCO).
     Simulate(SimulateArgs),
+    /// Limit-cycle oscillations against flight speed by time marching: amplitude, frequency,
+    /// period-to-period convergence, beside the linearised growth rate (optionally with ONERA
+    /// dynamic stall).
+    Lco(LcoArgs),
     /// Trim the free-flying aircraft (default: the built-in Patil aircraft) at one speed or a
     /// range of speeds: angle of attack, elevator, thrust, deformation.
     Trim(TrimArgs),
@@ -166,8 +171,10 @@ pub struct SimulateArgs {
     /// frequencies the step does not resolve; robust on deformed models with rigid EA),
     /// `alpha=R` (ρ∞ = R in [0, 1]; 1 is the midpoint rule), `bdf2` (second order, more
     /// damping of resolved modes), `midpoint` (theory §8: no numerical damping, can grow
-    /// spuriously with rigid EA), or `theta=T` with T in [0.5, 1]. Every march stops with an
-    /// error if a free motion grows faster than its linearised roots allow.
+    /// spuriously with rigid EA), or `theta=T` with T in [0.5, 1]. A march stops with an
+    /// error if a free motion grows faster than its linearised roots allow (with a damping
+    /// scheme only while it is below 1 % of the structure's length: beyond, nonlinear growth
+    /// can be physical, e.g. subcritical flutter).
     #[arg(long, default_value = "alpha")]
     pub scheme: String,
     /// A discrete 1-cos gust: `W0,H` or `W0,H,T0` (peak velocity [m/s], upward along a3;
@@ -200,10 +207,58 @@ pub struct SimulateArgs {
     /// a mode; --time or --steps give the length of the continuation.
     #[arg(long)]
     pub restart: Option<std::path::PathBuf>,
+    /// ONERA dynamic stall on every lifting member without a `[members.NAME.stall]` table, with
+    /// the generic static curve (attached lift to 12° from zero lift, then the flat plate;
+    /// docs/theory-notes.md) and the default laws.
+    #[arg(long)]
+    pub stall: bool,
     /// For a free-flying aircraft: the flight mode to release along (phugoid, short_period,
     /// dutch_roll, roll, spiral; default phugoid); the march starts from the trim.
     #[arg(long)]
     pub flight_mode: Option<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct LcoArgs {
+    #[command(flatten)]
+    pub deck: DeckArgs,
+    /// Root angle of attack [deg] (overrides flight.root_aoa_deg).
+    #[arg(long, allow_hyphen_values = true)]
+    pub alpha: Option<f64>,
+    /// Speeds FROM:TO:STEP [m/s], marched in increasing order (or decreasing with --down).
+    #[arg(long, default_value = "31:35:0.5")]
+    pub speeds: String,
+    /// March the speeds from TO down to FROM: starting each from the previous cycle, this follows
+    /// a subcritical limit cycle below the flutter speed, to where it disappears.
+    #[arg(long)]
+    pub down: bool,
+    /// Release every speed along its least-stable mode instead of starting from the previous
+    /// speed's motion (its settled cycle, or the motion still going at its end).
+    #[arg(long)]
+    pub no_continue: bool,
+    /// Time step [s] (20-40 steps per period of the cycle; the Patil wing's is about 0.28 s).
+    #[arg(long, default_value_t = 0.005)]
+    pub dt: f64,
+    /// Longest march per speed [s]; a motion that has neither settled nor decayed by then is
+    /// reported as not settled, with its growth rate.
+    #[arg(long, default_value_t = 60.0)]
+    pub max_time: f64,
+    /// Period-to-period tolerance: a cycle is settled when 5 successive cycles each change their
+    /// amplitude and period by less than this (relative).
+    #[arg(long, default_value_t = 1e-3)]
+    pub tol: f64,
+    /// Amplitude of the release along the least-stable mode [m] (largest element-centre
+    /// displacement).
+    #[arg(long, default_value_t = 0.01)]
+    pub amplitude: f64,
+    /// ONERA dynamic stall on every lifting member without a `[members.NAME.stall]` table, with
+    /// the generic static curve (attached lift to 12° from zero lift, then the flat plate;
+    /// docs/theory-notes.md) and the default laws.
+    #[arg(long)]
+    pub stall: bool,
+    /// Step formula (as for `simulate`): alpha (default), alpha=R, bdf2, midpoint, theta=T.
+    #[arg(long, default_value = "alpha")]
+    pub scheme: String,
 }
 
 #[derive(Args, Debug)]
@@ -262,6 +317,7 @@ fn output_folder(cli: &Command) -> (PathBuf, &'static str) {
         Command::Modes(a) => (&a.deck.out, "modes"),
         Command::Flutter(a) => (&a.deck.out, "flutter"),
         Command::Simulate(a) => (&a.deck.out, "simulate"),
+        Command::Lco(a) => (&a.deck.out, "lco"),
         Command::Trim(a) => (&a.deck.out, "trim"),
         Command::FlightModes(a) => (&a.deck.out, "flight-modes"),
         Command::Reproduce(a) => (&a.out, "reproduce"),
@@ -289,6 +345,7 @@ fn check_arguments(cli: &Command) -> anyhow::Result<()> {
         Command::Modes(a) => Some((&a.deck, commands::Work::Eigen)),
         Command::Flutter(a) => Some((&a.deck, commands::Work::Eigen)),
         Command::Simulate(a) => Some((&a.deck, commands::Work::Simulate { steps: a.steps })),
+        Command::Lco(a) => Some((&a.deck, commands::Work::Simulate { steps: 0 })),
         Command::Trim(a) => Some((&a.deck, commands::Work::Static)),
         Command::FlightModes(a) => Some((&a.deck, commands::Work::Eigen)),
         Command::Reproduce(_) => None,
@@ -305,6 +362,10 @@ fn check_arguments(cli: &Command) -> anyhow::Result<()> {
         Command::Simulate(a) => {
             commands::check_alpha(a.alpha)?;
             simulate_cmd::check_arguments(a)?;
+        }
+        Command::Lco(a) => {
+            commands::check_alpha(a.alpha)?;
+            lco_cmd::check_arguments(a)?;
         }
         Command::Modes(a) => commands::check_mode_count("--count", a.count)?,
         Command::Trim(a) => {
@@ -336,6 +397,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::FlightModes(a) => aircraft_cmd::run_flight_modes(&a),
         Command::Flutter(a) => flutter_cmd::run(&a),
         Command::Simulate(a) => simulate_cmd::run(&a),
+        Command::Lco(a) => lco_cmd::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
     }
 }

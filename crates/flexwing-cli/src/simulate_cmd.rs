@@ -16,7 +16,7 @@ use crate::table;
 use crate::SimulateArgs;
 
 /// Parse `--scheme`: alpha, alpha=R, midpoint, bdf2 or theta=T.
-fn parse_scheme(spec: &str) -> Result<Scheme> {
+pub fn parse_scheme(spec: &str) -> Result<Scheme> {
     match spec.trim() {
         "midpoint" => Ok(Scheme::Theta(0.5)),
         "bdf2" => Ok(Scheme::Bdf2),
@@ -358,7 +358,13 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         .transpose()?;
     // One read of the deck; an enabled [trim] makes it a free-flying aircraft (with a clamped
     // support that is a deck error, which the aircraft path reports).
-    let deck = read_deck(&args.deck, BUILTIN_WING)?;
+    let mut deck = read_deck(&args.deck, BUILTIN_WING)?;
+    if args.stall && deck.enable_generic_stall().is_empty() {
+        eprintln!(
+            "note: --stall: no lifting member of {} without a stall table of its own",
+            deck.file_name()
+        );
+    }
     let start_point = if deck.trim().is_some_and(|t| t.enabled) {
         free_flight_start(args, deck)?
     } else {

@@ -145,7 +145,7 @@ pub fn markdown_table(header: &[&str], rows: &[Vec<String>]) -> String {
 }
 
 /// Lossless, compact text form of an `f64`.
-fn format_f64(v: f64) -> String {
+pub fn format_f64(v: f64) -> String {
     if !v.is_finite() || v == 0.0 || (1e-4..1e15).contains(&v.abs()) {
         // `Display` is the shortest round-trip form and never uses an
         // exponent; it prints NaN / inf / -inf and keeps the sign of -0.

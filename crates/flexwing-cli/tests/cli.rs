@@ -324,7 +324,13 @@ fn a_sweep_whose_speeds_all_fail_exits_non_zero() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("the stability answer is unknown"), "{err}");
-    assert!(String::from_utf8_lossy(&out.stdout).contains("speeds FAILED"));
+    // Since the dense fallback of eigen_near the speeds no longer fail, but the sweep cannot
+    // track the modes over 100 m/s steps: the text says the answer is unknown.
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("speeds FAILED") || text.contains("THE ANSWER IS UNKNOWN"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -444,4 +450,73 @@ fn simulate_marches_the_free_aircraft_from_its_trim() {
     );
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("only for a free-flying aircraft"));
+}
+
+#[test]
+fn lco_sweeps_speed_and_says_where_the_march_found_the_onset() {
+    let dir = temp_dir("lco");
+    // 31 and 33 m/s around the flutter speed (32.19 m/s), 4 s each: the release decays at 31
+    // and grows at 33; the marched onset lies between, the eigen one is printed beside it.
+    let v = flexwing_json(
+        &[
+            "lco",
+            "--speeds",
+            "31:33:2",
+            "--max-time",
+            "4",
+            "--no-continue",
+            "--json",
+            "--out",
+            "l",
+        ],
+        &dir,
+    );
+    let eigen = v["eigen_flutter_onset"].as_f64().unwrap();
+    assert!((eigen - 32.19).abs() < 0.02, "{v}");
+    let marched = v["marched_onset"]["speed"].as_f64().unwrap();
+    assert!(marched > 31.0 && marched < 33.0, "{v}");
+    let points = v["points"].as_array().unwrap();
+    assert_eq!(points.len(), 2);
+    assert!(points[0]["linear_growth_rate"].as_f64().unwrap() < 0.0);
+    assert!(points[1]["linear_growth_rate"].as_f64().unwrap() > 0.0);
+    let csv = std::fs::read_to_string(dir.join("l/lco.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(dir.join("l/lco.png").exists() && dir.join("l/lco.svg").exists());
+    // Bad settings are named.
+    for (flag, value, word) in [
+        ("--tol", "0", "--tol"),
+        ("--dt", "0", "--dt"),
+        ("--max-time", "0", "--max-time"),
+        ("--speeds", "33:31:1", "--speeds"),
+    ] {
+        let out = flexwing(&["lco", flag, value, "--out", "bad"], &dir);
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(word), "{flag}: {err}");
+    }
+}
+
+#[test]
+fn simulate_with_stall_adds_the_generic_table() {
+    let dir = temp_dir("simulate-stall");
+    // --stall on the built-in wing: below stall the generic table is the attached coefficient,
+    // so the 2° release moves like the one without, up to the spline's ringing from the blend
+    // at 12° (the first tenth's peaks agree to 7e-8, measured; the
+    // last tenth's, a hundred times smaller after the decay, to 2e-4 of themselves).
+    let run = |stall: bool| {
+        let mut args = vec![
+            "simulate", "--alpha", "2", "--steps", "40", "--dt", "0.01", "--json", "--out", "s",
+        ];
+        if stall {
+            args.push("--stall");
+        }
+        flexwing_json(&args, &dir)
+    };
+    let (with, without) = (run(true), run(false));
+    let peak = |v: &serde_json::Value| v["peak_u3_or_theta1_first_tenth"].as_f64().unwrap();
+    assert!(
+        (peak(&with) - peak(&without)).abs() < 1e-6 * peak(&without),
+        "{with} {without}"
+    );
+    assert!(with["failure"].is_null());
 }

@@ -43,8 +43,8 @@ pub use sections::{SectionInertias, SectionStiffness, SectionSummary};
 pub use schema::{
     AeroSettings, ControlInput, ControlKindInput, Deck, DistributedLoadInput, FlightSettings,
     FrameInput, GravityInput, InertiaAxis, LumpedInertia, LumpedMassInput, MemberInput,
-    PointLoadInput, Rigidity, SectionInput, SolverSettings, StructureSettings, SupportKind,
-    TrimInput,
+    PointLoadInput, Rigidity, SectionInput, SolverSettings, StallSettings, StructureSettings,
+    SupportKind, TrimInput,
 };
 
 /// The shipped deck of the Patil, Hodges & Cesnik (2001) HALE wing (`models/patil-wing.toml`).
@@ -324,6 +324,26 @@ impl Deck {
             Some(g) => g.enabled = enabled,
             None => self.gravity = Some(GravityInput::enabled(enabled)),
         }
+    }
+
+    /// ONERA dynamic stall with the generic static curve
+    /// ([`crate::aero::stall::generic_lift_table`], for the member's own lift slope and c_l0)
+    /// and the default laws on every member with enabled airloads and no `[members.NAME.stall]`
+    /// table of its own. Returns the names of the members it gave a table.
+    pub fn enable_generic_stall(&mut self) -> Vec<String> {
+        let mut named = Vec::new();
+        for (name, member) in self.members.iter_mut() {
+            let Some(aero) = member.aero.as_ref().filter(|a| a.enabled) else {
+                continue;
+            };
+            if member.stall.is_some() {
+                continue;
+            }
+            let (alpha_deg, cl) = crate::aero::stall::generic_lift_table(aero.lift_slope, aero.cl0);
+            member.stall = Some(StallSettings::with_default_laws(alpha_deg, cl));
+            named.push(name.clone());
+        }
+        named
     }
 
     /// Member `name`, to edit in code (mesh, section, airfoil); checked by [`Deck::to_model`].

@@ -14,6 +14,16 @@ pub trait Scalar: ComplexField<RealField = f64> + Copy {
     fn of(x: f64) -> Self {
         Self::from_real(x)
     }
+
+    /// arctan, safe for complex steps: atan(a) + (z − a)/(1 + a²) with a the real part (exact
+    /// for `f64`, where z − a = 0; exact to first order in the imaginary part for a complex
+    /// step). num_complex evaluates atan(z) as (i/2) ln((i + z)/(i − z)), in which a step of
+    /// 1e-30 rounds away (1 ± 1e-30 = 1): its complex-step derivative of atan at 0 is 0, not 1.
+    #[inline]
+    fn atan_step_safe(self) -> Self {
+        let a = self.re();
+        Self::of(a.atan()) + (self - Self::of(a)) * Self::of(1.0 / (1.0 + a * a))
+    }
 }
 
 impl Scalar for f64 {
@@ -47,4 +57,23 @@ pub fn vec3<T: Scalar>(v: &Vector3<f64>) -> Vector3<T> {
 pub fn skew<T: Scalar>(x: &Vector3<T>) -> Matrix3<T> {
     let z = T::zero();
     Matrix3::new(z, -x[2], x[1], x[2], z, -x[0], -x[1], x[0], z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_step_safe_arctangent_differentiates_by_complex_step() {
+        // d atan/dz = 1/(1 + z²), against the complex step of 1e-30 at several points.
+        for a in [0.0, 0.3, -1.2, 5.0] {
+            let z = Complex64::new(a, 1e-30);
+            let d = z.atan_step_safe().im / 1e-30;
+            assert!((d - 1.0 / (1.0 + a * a)).abs() < 1e-15, "{a}: {d}");
+            assert_eq!(z.atan_step_safe().re, f64::atan(a));
+            assert_eq!(a.atan_step_safe(), a.atan());
+        }
+        // The library's complex atan loses that step at 0 (why the method exists).
+        assert_eq!(Complex64::new(0.0, 1e-30).atan().im, 0.0);
+    }
 }

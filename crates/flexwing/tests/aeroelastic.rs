@@ -509,12 +509,15 @@ mod honest_sweeps {
 
     #[test]
     fn a_sweep_whose_speeds_fail_says_its_answer_is_unknown() {
-        // The grid 20:100020:10000: the eigen solves fail beyond 10 km/s. Nothing was
-        // found, and it is not known that nothing is there.
+        // The grid 20:100020:10000. The Krylov eigen solves fail beyond 10 km/s; since
+        // the dense fallback of eigen_near they succeed, and the sweep then refines only down
+        // to 1e-3 of its span (100 m/s steps), where tracking stays uncertain from 20 m/s on
+        // and it reported a flutter onset at 98 m/s (the true one is 32.2 m/s). Either way the
+        // answer below its first onset is not known, and it says so.
         let r = linear_sweep(&wing(&[]), speeds(20.0, 100_020.0, 10_000.0));
-        assert!(!r.failures.is_empty());
+        assert!(!r.failures.is_empty() || !r.uncertain.is_empty());
         let why = r.unresolved().expect("an unknown answer");
-        assert!(why.contains("failed"), "{why}");
+        assert!(why.contains("failed") || why.contains("uncertain"), "{why}");
         // A clean sweep below the flutter speed is resolved, and says what range it would need.
         let short = linear_sweep(&wing(&[]), speeds(1.0, 30.0, 1.0));
         assert!(short.unresolved().is_none() && short.crossings.is_empty());

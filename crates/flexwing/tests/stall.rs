@@ -60,6 +60,120 @@ fn the_stalled_wing_jacobians_match_complex_step() {
     assert!(ea < 1e-10 && eb < 1e-10, "{ea:e} {eb:e}");
 }
 
+/// Largest error of the stall rows of dR/dx and dR/dẋ against central finite differences of
+/// the real residual, relative to the largest derivative of those rows. Independent of complex
+/// arithmetic: the component's Jacobian is a complex step, which the complex-step comparison of
+/// `jacobian_errors` cannot check against itself.
+fn stall_rows_against_finite_differences(system: &System, x: &[f64], xd: &[f64]) -> f64 {
+    let n = system.len();
+    let inputs = system.operating_point();
+    let rows: Vec<usize> = (0..n)
+        .filter(|&i| system.unknown_name(i).contains("C_L2"))
+        .collect();
+    assert!(!rows.is_empty());
+    let (mut av, mut bv) = (Vec::new(), Vec::new());
+    system.jacobians(x, xd, inputs, &mut av, &mut bv);
+    let mut worst = 0.0_f64;
+    let mut largest = 0.0_f64;
+    for (pattern, values, of_rates) in [
+        (system.pattern_a(), &av, false),
+        (system.pattern_b(), &bv, true),
+    ] {
+        let mut dense = vec![0.0; n * n];
+        for (&(r, c), v) in pattern.iter().zip(values.iter()) {
+            dense[r * n + c] += v;
+        }
+        let (mut rp, mut rm) = (vec![0.0; n], vec![0.0; n]);
+        for j in 0..n {
+            let base = if of_rates { xd[j] } else { x[j] };
+            let h = 1e-6 * base.abs().max(1.0);
+            let eval = |sign: f64, r: &mut Vec<f64>| {
+                let (mut xs, mut xds) = (x.to_vec(), xd.to_vec());
+                if of_rates {
+                    xds[j] += sign * h;
+                } else {
+                    xs[j] += sign * h;
+                }
+                system.residual(&xs, &xds, inputs, r);
+            };
+            eval(1.0, &mut rp);
+            eval(-1.0, &mut rm);
+            for &i in &rows {
+                let fd = (rp[i] - rm[i]) / (2.0 * h);
+                largest = largest.max(fd.abs()).max(dense[i * n + j].abs());
+                worst = worst.max((fd - dense[i * n + j]).abs());
+            }
+        }
+    }
+    worst / largest
+}
+
+#[test]
+fn the_stall_rows_match_finite_differences_attached_and_stalled() {
+    // Before the complex-step-safe arctangent (Scalar::atan_step_safe), the derivative of the
+    // stall rows by the upwash came out as if α did not depend on it: dΔC/dw = a0/V2 instead of
+    // (a0 − C_L,s')/V2 ≈ 0 in attached flow (relative error 0.27 here). The wing then had a
+    // spurious unstable bending root, 0.117 ± 1.787i at 31 m/s, with an exact static table.
+    for (sets, name) in [
+        (vec!["flight.speed=31"], "attached, 31 m/s"),
+        (
+            vec!["flight.root_aoa_deg=15", "structure.stiffness_factor=100"],
+            "stalled, 15 deg",
+        ),
+    ] {
+        let model = stalled_wing(&sets);
+        let system = System::new(&model).unwrap();
+        let x = static_solve::solve(&system, &SteadyParams::default(), None)
+            .unwrap()
+            .x;
+        let xd: Vec<f64> = (0..x.len())
+            .map(|i| 1e-3 * ((i % 5) as f64 - 2.0))
+            .collect();
+        let e = stall_rows_against_finite_differences(&system, &x, &xd);
+        assert!(e < 1e-6, "{name}: {e:e}");
+    }
+}
+
+#[test]
+fn an_exact_table_leaves_the_attached_roots_unchanged() {
+    // Stall states driven by ΔC ≈ 0 do not feed back: the roots of the wing are those without
+    // stall plus the ONERA law's own, s² + a0 (U/b) s + r0² (U/b)² = 0 (theory §9), at
+    // 31 m/s, b = 0.5 m: s = −7.75 ± 9.682i, once per element. Left of the kink at 12° the test
+    // table leaves ΔC' of order 1e-7 (the spline's ringing), hence 1e-6.
+    let sets = ["flight.speed=31"];
+    let roots = |model: &Model, count: usize| {
+        let system = System::new(model).unwrap();
+        let x = static_solve::solve(&system, &SteadyParams::default(), None)
+            .unwrap()
+            .x;
+        flexwing::modes::modes(&system, &x, count)
+            .unwrap()
+            .iter()
+            .map(|m| m.eigenvalue)
+            .collect::<Vec<_>>()
+    };
+    let without = roots(&common::wing(&sets), 8);
+    let with = roots(&stalled_wing(&sets), 16);
+    for s in &without {
+        let nearest = with
+            .iter()
+            .map(|w| (w - s).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest < 1e-6 * s.norm(),
+            "{s}: nearest with stall {nearest:e}"
+        );
+    }
+    let rate: f64 = 31.0 / 0.5;
+    let (a, r) = (0.25, 0.2_f64 * 0.2);
+    let law = num_complex::Complex64::new(-0.5 * a * rate, (r - 0.25 * a * a).sqrt() * rate);
+    let stall_roots = with
+        .iter()
+        .filter(|w| (*w - law).norm() < 1e-6 * law.norm())
+        .count();
+    assert_eq!(stall_roots, 8, "{law}: {with:?}");
+}
+
 #[test]
 fn a_stiff_wing_above_stall_settles_on_the_static_deficit() {
     // ×1e4 stiffness at a 16° root angle: every section sees α ≈ 16°, so each stall state is

@@ -142,6 +142,49 @@ impl StaticCurve {
     }
 }
 
+/// The name the stall component of each element starts with (its state block's owner).
+pub const COMPONENT_NAME: &str = "ONERA stall";
+
+/// Stall angle of the generic static curve ([`generic_lift_table`]) from the zero-lift angle
+/// [deg]: thin symmetric sections at the Reynolds numbers of HALE wings (about 1e6) stall at
+/// 10-14° (Abbott & von Doenhoff, *Theory of Wing Sections*, 1959, NACA 0009-0012 data).
+pub const GENERIC_STALL_DEG: f64 = 12.0;
+
+/// Width of the generic curve's blend from attached flow to the flat plate [deg].
+pub const GENERIC_STALL_WIDTH_DEG: f64 = 3.0;
+
+/// A generic static lift table for a section with attached lift slope `a0` [1/rad] and
+/// zero-angle lift `cl0`, from −90° to 90° in 1° steps, for ONERA stall where no measured
+/// table is given (`--stall`). It is a model, not data:
+///
+/// C_L,s = w C_att + (1 − w) C_fp, w = exp(−(max(|α − α0| − α_s, 0)/Δ)²),
+///
+/// with C_att = a0 tan α + cl0 (the Peters attached coefficient, so that below stall the deficit
+/// is exactly zero), α0 the zero-lift angle, α_s = [`GENERIC_STALL_DEG`],
+/// Δ = [`GENERIC_STALL_WIDTH_DEG`], and the flat plate in separated flow
+/// C_fp = C_D,90 sin α cos α with C_D,90 = 2 (Hoerner, *Fluid-Dynamic Lift*, 1985, ch. 4; the
+/// post-stall form of Viterna & Corrigan 1982). The blend is C¹ at α_s: the lift peaks just past
+/// it (1.367 at 12.5° for a0 = 2π) and falls to the flat plate (1.0 at 45°).
+pub fn generic_lift_table(a0: f64, cl0: f64) -> (Vec<f64>, Vec<f64>) {
+    let alpha0 = (-cl0 / a0).atan();
+    let (stall, width) = (
+        GENERIC_STALL_DEG.to_radians(),
+        GENERIC_STALL_WIDTH_DEG.to_radians(),
+    );
+    (-90..=90)
+        .map(|d| {
+            let deg = f64::from(d);
+            let a = deg.to_radians();
+            let past = ((a - alpha0).abs() - stall).max(0.0) / width;
+            let w = (-past * past).exp();
+            // tan is bounded where w is not negligible (|α| < 30° + α0): beyond, w < 1e-30.
+            let attached = if w > 1e-30 { a0 * a.tan() + cl0 } else { 0.0 };
+            let flat_plate = 2.0 * a.sin() * a.cos();
+            (deg, w * attached + (1.0 - w) * flat_plate)
+        })
+        .unzip()
+}
+
 /// The ONERA stall-law constants of the lift (theory.md §9, reduced time).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OneraLaws {
@@ -236,7 +279,7 @@ impl OneraStall {
         // The angle needs airflow: below 1 µm/s of V2 (a state without flow, e.g. the zero
         // state the Jacobian pattern is taken at) the angle is taken at V2 = 1 µm/s.
         let v2a = if v2.re() > 1e-6 { v2 } else { T::of(1e-6) };
-        let alpha = (w / v2a).atan();
+        let alpha = (w / v2a).atan_step_safe();
         let alpha_dot = (wd * v2a - w * veld[1]) / (v2a * v2a + w * w);
         // Stall deficit ΔC = a0 tan α + c_l0 − C_L,s(α) (tan α = w/V2) and its slope.
         let lin = T::of(a.lift_slope) * (w / v2a) + T::of(a.cl0);
@@ -287,7 +330,7 @@ impl OneraStall {
 
 impl Component for OneraStall {
     fn name(&self) -> String {
-        format!("ONERA stall of element {}", self.element)
+        format!("{COMPONENT_NAME} of element {}", self.element)
     }
 
     fn declare(&mut self, layout: &mut LayoutBuilder) -> Result<(), ModelError> {
@@ -331,7 +374,7 @@ impl Component for OneraStall {
         if v2 <= 1e-6 {
             return Ok(());
         }
-        let alpha = (m.upwash(&self.aero) / v2).atan();
+        let alpha = (m.upwash(&self.aero) / v2).atan_step_safe();
         let (lo, hi) = self.model.lift.range();
         if alpha < lo || alpha > hi {
             return Err(format!(
@@ -411,6 +454,27 @@ impl Component for OneraStall {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_generic_table_is_the_attached_lift_below_stall_and_the_flat_plate_far_past_it() {
+        let a0 = 2.0 * std::f64::consts::PI;
+        let (alpha, cl) = generic_lift_table(a0, 0.1);
+        assert_eq!(alpha.len(), 181);
+        let alpha0 = (-0.1 / a0).atan().to_degrees();
+        for (a, c) in alpha.iter().zip(&cl) {
+            let r = a.to_radians();
+            if (a - alpha0).abs() <= GENERIC_STALL_DEG {
+                // Below stall the table is the Peters attached coefficient: zero deficit.
+                assert!((c - (a0 * r.tan() + 0.1)).abs() < 1e-14, "{a}: {c}");
+            }
+            if (a - alpha0).abs() >= 40.0 {
+                // Ten blend widths past stall: the flat plate, 2 sin α cos α (Hoerner).
+                assert!((c - 2.0 * r.sin() * r.cos()).abs() < 1e-12, "{a}: {c}");
+            }
+        }
+        assert!((cl[90 + 45] - 1.0).abs() < 1e-12);
+        assert!(StaticCurve::new(&alpha, &cl).is_ok());
+    }
 
     #[test]
     fn the_spline_interpolates_is_smooth_and_continues_linearly() {

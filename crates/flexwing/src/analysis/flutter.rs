@@ -123,6 +123,9 @@ pub struct StabilityResult {
     /// What the sweep could not settle: uncertain tracking, a real root joining a complex pair,
     /// a zero-frequency crossing (each says where).
     pub warnings: Vec<String>,
+    /// Speed intervals [m/s] where mode tracking stayed uncertain (the smallest step or the
+    /// refinement budget reached): a crossing inside may be missed.
+    pub uncertain: Vec<(f64, f64)>,
 }
 
 impl StabilityResult {
@@ -136,7 +139,7 @@ impl StabilityResult {
 
     /// Why the answer of the sweep is not known, if it is not: no speed succeeded, or speeds
     /// failed below the first instability found (or anywhere, when none was found), where an
-    /// instability could hide.
+    /// instability could hide, or mode tracking stayed uncertain there.
     pub fn unresolved(&self) -> Option<String> {
         if self.points.is_empty() {
             return Some(match self.failures.first() {
@@ -147,7 +150,19 @@ impl StabilityResult {
         let limit = self.first_onset().map_or(f64::INFINITY, |c| c.speed);
         let below: Vec<&(f64, SolveError)> =
             self.failures.iter().filter(|(u, _)| *u < limit).collect();
-        let (u, e) = below.first()?;
+        let Some((u, e)) = below.first() else {
+            // Tracking lost below the first instability: a crossing there may be missed.
+            let (a, b) = self.uncertain.iter().find(|(a, _)| *a < limit)?;
+            return Some(format!(
+                "mode tracking stayed uncertain between {a} and {b} m/s {}: a crossing there \
+                 may be missed; use a smaller speed step there",
+                if limit.is_finite() {
+                    format!("(below the first instability found, {limit:.2} m/s)")
+                } else {
+                    "(no instability was found)".to_string()
+                }
+            ));
+        };
         Some(format!(
             "{} of {} speeds failed {} (first, {u} m/s: {e}): an instability there would be \
              missed",
@@ -515,6 +530,7 @@ pub fn sweep_with_progress(
         crossings: Vec::new(),
         failures: Vec::new(),
         warnings: Vec::new(),
+        uncertain: Vec::new(),
     };
     // State of each tracked mode: (eigenvalue history for prediction, last eigenvector).
     let mut tracks: Vec<Track> = vac_modes
@@ -671,6 +687,7 @@ pub fn sweep_with_progress(
                 continue;
             }
             if uncertain {
+                result.uncertain.push((u0, u));
                 let what = match (weakest, lost) {
                     (Some((k, m)), _) if m < MAC_CONFIDENT => {
                         format!("mode {} (MAC {m:.2} between the speeds)", k + 1)

@@ -4,5 +4,6 @@
 
 pub mod flight;
 pub mod flutter;
+pub mod lco;
 pub mod report;
 pub mod study;

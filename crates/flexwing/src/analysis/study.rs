@@ -370,6 +370,7 @@ mod tests {
             ],
             failures: Vec::new(),
             warnings: Vec::new(),
+            uncertain: Vec::new(),
         };
         let o = first_flutter_onset(&r).unwrap();
         assert_eq!((o.speed, o.frequency), (15.0, 1.5));

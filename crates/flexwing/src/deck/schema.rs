@@ -134,6 +134,21 @@ pub struct StallSettings {
     pub e2: f64,
 }
 
+impl StallSettings {
+    /// The static table (`alpha_deg`, `cl`) with the default ONERA laws (theory.md §9).
+    pub fn with_default_laws(alpha_deg: Vec<f64>, cl: Vec<f64>) -> Self {
+        Self {
+            alpha_deg,
+            cl,
+            a0: default_onera_a0(),
+            a2: default_onera_a2(),
+            r0: default_onera_r0(),
+            r2: default_onera_a2(),
+            e2: default_onera_e2(),
+        }
+    }
+}
+
 fn default_onera_a0() -> f64 {
     0.25
 }

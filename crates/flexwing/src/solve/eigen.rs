@@ -410,11 +410,19 @@ fn factor_near<L>(
     }
 }
 
+/// Largest pencil [`eigen_near`] solves by dense QZ when its Krylov searches fall short. The
+/// unblocked QZ takes about 0.05 s at n = 262 (the stalled 8-element wing) and 4.6 s at about
+/// 1000 (measured: a stiff aircraft whose first search asks for more roots than it has, which
+/// modes_at then retries with fewer, spent that long in a QZ that found them missing too).
+const DENSE_FALLBACK_MAX: usize = 400;
+
 /// The `count` eigenvalues of the pencil nearest the (complex) shift, by shift-invert Krylov-Schur.
 ///
 /// Every pair returned has passed a residual check ([`MAX_RELATIVE_RESIDUAL`]): faer's
 /// Krylov-Schur can report spurious Ritz pairs as converged on non-normal pencils. When pairs
-/// fail the check the search is repeated with a larger subspace and another start vector.
+/// fail the check the search is repeated with a larger subspace and another start vector; a
+/// small pencil whose searches fall short is solved by dense QZ (a cluster of nearly equal
+/// roots).
 /// Returns the pairs sorted by distance to the shift. If the shifted matrix is singular (a root at
 /// the shift), it factors 1e-3 (1 + |shift|) to the left of it instead; errors if that is
 /// singular too, or if fewer than `count` pairs pass.
@@ -442,11 +450,12 @@ pub fn eigen_near(
     };
     let mut found: Vec<Eigenpair> = Vec::new();
     let mut rejected = 0;
-    for attempt in 0..3usize {
+    let mut attempt = 0usize;
+    loop {
         // Pairs of earlier attempts; one attempt never returns the same pair twice, so only these
         // can be duplicates (a double root keeps both of its vectors).
         let earlier = found.len();
-        let max_dim = ((2 * count + 20) << attempt).min(n);
+        let max_dim = ((2 * count + 20) << attempt.min(2)).min(n);
         let (vals, vecs) = krylov.search(count, max_dim, attempt);
         for (k, &mu) in vals.iter().enumerate() {
             if mu.norm() == 0.0 {
@@ -468,6 +477,24 @@ pub fn eigen_near(
         }
         if found.len() >= count {
             break;
+        }
+        attempt += 1;
+        if attempt >= 3 {
+            break;
+        }
+    }
+    if found.len() < count && rejected > 0 && n <= DENSE_FALLBACK_MAX {
+        // A cluster of nearly equal roots (the ONERA stall law of identical elements: 8 copies
+        // of one root within 2e-6 on the Patil wing) leaves Krylov-Schur with Ritz pairs that
+        // fail the residual check; a small pencil then gets every root by dense QZ. (Without
+        // rejected pairs the pencil has fewer finite roots than asked for, which QZ would only
+        // confirm.)
+        let mut all: Vec<Eigenpair> = dense_pairs(pencil)?
+            .into_iter()
+            .filter(|p| pencil.relative_residual(p.value, &p.vector) <= MAX_RELATIVE_RESIDUAL)
+            .collect();
+        if all.len() >= count {
+            found = std::mem::take(&mut all);
         }
     }
     if found.len() < count {
@@ -555,6 +582,53 @@ pub fn inverse_iteration(
 
 /// All finite eigenvalues of the pencil by dense QZ (small n only; O(n^3)). For cross-checks.
 pub fn dense_eigenvalues(pencil: &Pencil, max_abs: f64) -> Result<Vec<Complex64>, SolveError> {
+    let (ar, ai, be, _) = qz(pencil, false)?;
+    Ok((0..pencil.n())
+        .filter(|&j| be[j].abs() > 0.0)
+        .map(|j| Complex64::new(ar[j] / be[j], ai[j] / be[j]))
+        .filter(|s| s.norm() < max_abs)
+        .collect())
+}
+
+/// Every finite eigenpair of the pencil by dense QZ (small n only; O(n^3)): a complex pair's
+/// vectors are u_j ± i u_{j+1} (the real-QZ convention of LAPACK's dggev, which faer follows).
+fn dense_pairs(pencil: &Pencil) -> Result<Vec<Eigenpair>, SolveError> {
+    let n = pencil.n();
+    let (ar, ai, be, u) = qz(pencil, true)?;
+    let mut out = Vec::new();
+    let mut j = 0;
+    while j < n {
+        let pair = ai[j] != 0.0 && j + 1 < n;
+        if be[j].abs() > 0.0 {
+            let value = Complex64::new(ar[j] / be[j], ai[j] / be[j]);
+            if pair {
+                let v: Vec<Complex64> = (0..n)
+                    .map(|i| Complex64::new(u[(i, j)], u[(i, j + 1)]))
+                    .collect();
+                out.push(Eigenpair {
+                    value: value.conj(),
+                    vector: v.iter().map(|c| c.conj()).collect(),
+                });
+                out.push(Eigenpair { value, vector: v });
+            } else {
+                out.push(Eigenpair {
+                    value,
+                    vector: (0..n).map(|i| Complex64::new(u[(i, j)], 0.0)).collect(),
+                });
+            }
+        }
+        j += if pair { 2 } else { 1 };
+    }
+    Ok(out)
+}
+
+/// Real QZ of A v = λ (−B) v, so that λ = s of A + sB: (α_r, α_i, β) per root and, if asked,
+/// the right eigenvectors.
+#[allow(clippy::type_complexity)]
+fn qz(
+    pencil: &Pencil,
+    vectors: bool,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>, Mat<f64>), SolveError> {
     use faer::diag::Diag;
     use faer::linalg::evd::ComputeEigenvectors;
     use faer::linalg::gevd::{gevd_real, gevd_scratch, GevdParams};
@@ -570,16 +644,21 @@ pub fn dense_eigenvalues(pencil: &Pencil, max_abs: f64) -> Result<Vec<Complex64>
     let mut p: Spec<GevdParams, f64> = Spec::new(<GevdParams as Auto<f64>>::auto());
     p.config.schur.blocking_threshold = usize::MAX / 4; // unblocked QZ (rust-deps.md §2)
     let par = Par::Seq;
-    let mut u = Mat::<f64>::zeros(n, n);
+    let mut u = Mat::<f64>::zeros(n, if vectors { n } else { 0 });
     let (mut ar, mut ai, mut be) = (
         Diag::<f64>::zeros(n),
         Diag::<f64>::zeros(n),
         Diag::<f64>::zeros(n),
     );
+    let compute = if vectors {
+        ComputeEigenvectors::Yes
+    } else {
+        ComputeEigenvectors::No
+    };
     let mut mem = MemBuffer::new(gevd_scratch::<f64>(
         n,
         ComputeEigenvectors::No,
-        ComputeEigenvectors::Yes,
+        compute,
         par,
         p,
     ));
@@ -590,21 +669,12 @@ pub fn dense_eigenvalues(pencil: &Pencil, max_abs: f64) -> Result<Vec<Complex64>
         ai.as_mut(),
         be.as_mut(),
         None,
-        Some(u.as_mut()),
+        if vectors { Some(u.as_mut()) } else { None },
         par,
         MemStack::new(&mut mem),
         p,
     )
     .map_err(|e| SolveError::Eigen(format!("QZ failed: {e:?}")))?;
-    let mut out = Vec::new();
-    for j in 0..n {
-        let (r, i, b) = (ar[j], ai[j], be[j]);
-        if b.abs() > 0.0 {
-            let s = Complex64::new(r / b, i / b);
-            if s.norm() < max_abs {
-                out.push(s);
-            }
-        }
-    }
-    Ok(out)
+    let col = |d: &Diag<f64>| (0..n).map(|j| d[j]).collect::<Vec<f64>>();
+    Ok((col(&ar), col(&ai), col(&be), u))
 }

@@ -78,7 +78,8 @@ pub fn modes(system: &System, x: &[f64], count: usize) -> Result<Vec<Mode>, Solv
 /// oscillatory modes (Im s > 0), sorted by frequency.
 ///
 /// With airloads, the real aerodynamic lag roots of the inflow states crowd the origin; the
-/// number of roots requested grows until `count` oscillatory ones are among them.
+/// number of roots requested grows until `count` oscillatory ones are among them. The roots of
+/// the ONERA stall law (one pair per stalled element) are among them: see [`stall_states`].
 pub fn modes_at(
     system: &System,
     inputs: &Inputs,
@@ -123,7 +124,9 @@ pub fn modes_at(
             out.truncate(count);
             return Ok(out);
         }
-        if wanted >= most || wanted >= 2 * count + 6 + 4 * system.n_inflow() {
+        if wanted >= most
+            || wanted >= 2 * count + 6 + 4 * system.n_inflow() + 2 * stall_states(system)
+        {
             return Err(SolveError::Eigen(format!(
                 "found {} oscillatory modes, {count} requested",
                 out.len()
@@ -131,6 +134,22 @@ pub fn modes_at(
         }
         wanted = (2 * wanted).min(most);
     }
+}
+
+/// Number of ONERA stall states (two per stalled element). Each pair adds a root among the
+/// lowest (the stall law, s² + a (V/b) s + r (V/b)² = 0, 10.6 rad/s on the Patil wing at
+/// 34 m/s): a search for the lowest modes of the structure asks for as many more.
+pub fn stall_states(system: &System) -> usize {
+    system
+        .layout()
+        .blocks()
+        .iter()
+        .filter(|b| {
+            matches!(&b.kind, crate::system::layout::BlockKind::Other { owner, .. }
+                if owner.starts_with(crate::aero::stall::COMPONENT_NAME))
+        })
+        .map(|b| b.range.len())
+        .sum()
 }
 
 /// The real roots s > 0 of the pencil about the steady state `x` at `inputs` (largest first):

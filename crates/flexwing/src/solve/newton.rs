@@ -70,7 +70,8 @@ pub struct NewtonReport {
     /// Max-norm of the residual before each iteration and at the end.
     pub residual_history: Vec<f64>,
     /// True if the solve ended at the round-off floor rather than below the tolerance: no step
-    /// could reduce the residual any more, every row above the tolerance was within
+    /// could reduce the residual any more (or none halved it in two iterations), every row
+    /// above the tolerance was within
     /// [`ROUNDOFF_FACTOR`] ε of the size of its own terms Σ_j |J_ij x_j|, and the residual was
     /// below [`ROUNDOFF_RESIDUAL`] times the tolerance. Happens with large unknowns multiplied
     /// by large matrix entries (e.g. Peters inflow states in time marching).
@@ -338,6 +339,22 @@ pub fn solve<P: Problem>(
         }
         norm = max_norm(&r);
         history.push(norm);
+        // Stagnation: steps still lower the 2-norm a little, but the max-norm has not halved
+        // in two iterations. At the round-off floor that is the floor (with the Jacobian of
+        // this iteration, one step older than x: the size of the terms is a scale, not a value).
+        let k = history.len();
+        if norm >= params.tolerance
+            && k >= 3
+            && norm > 0.5 * history[k - 3]
+            && norm < ROUNDOFF_RESIDUAL * params.tolerance
+            && at_roundoff_floor(problem.pattern(), &vals, x, &r, params.tolerance)
+        {
+            return Ok(NewtonReport {
+                iterations: it + 1,
+                residual_history: history,
+                at_roundoff: true,
+            });
+        }
     }
     if norm < params.tolerance {
         return Ok(NewtonReport {

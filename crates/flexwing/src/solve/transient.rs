@@ -58,6 +58,14 @@ impl Default for TransientParams {
 /// growth, hence 3 rather than 1.
 pub const SPURIOUS_GROWTH_FACTOR: f64 = 3.0;
 
+/// The linear range of a checked march with a damping scheme, as a fraction of the length of
+/// the structure: past this amplitude a free motion may grow faster than its linearised roots
+/// allow for a physical reason (subcritical flutter: the Patil wing at 34 m/s, whose flutter
+/// speed falls with the deflection, grows from 0.05 m to 0.5 m faster than its linear rate;
+/// stall), so the growth bound applies only below it. The midpoint rule is checked at every
+/// amplitude.
+pub const LINEAR_RANGE: f64 = 0.01;
+
 /// The largest real part [1/s] of the linearised roots about the steady state `x` at `inputs`:
 /// the `count` lowest oscillatory modes and any real root s > 0 (the growth rate a free motion
 /// about `x` may have, to first order).
@@ -67,6 +75,8 @@ pub fn largest_growth_rate(
     x: &[f64],
     count: usize,
 ) -> Result<f64, SolveError> {
+    // The ONERA stall states add roots among the lowest: ask for as many more.
+    let count = count + crate::modes::stall_states(system) / 2;
     let modes = crate::modes::modes_at(system, inputs, x, count)?;
     let unstable = crate::modes::unstable_real_roots_at(system, inputs, x)?;
     Ok(modes
@@ -137,6 +147,17 @@ impl Scheme {
         let alpha_m = (3.0 - rho_inf) / (2.0 * (1.0 + rho_inf));
         let alpha_f = 1.0 / (1.0 + rho_inf);
         (alpha_m, alpha_f, 0.5 + alpha_m - alpha_f)
+    }
+
+    /// True if the step damps the frequencies it does not resolve (θ > 1/2, BDF2, generalised-α
+    /// with ρ∞ < 1); the midpoint rule (θ = 1/2, ρ∞ = 1) does not, and it is the one that
+    /// grows spuriously on rigid-EA models (docs/theory-notes.md).
+    pub fn damps_unresolved(&self) -> bool {
+        match *self {
+            Scheme::Theta(theta) => theta > 0.5,
+            Scheme::Bdf2 => true,
+            Scheme::GeneralizedAlpha { rho_inf } => rho_inf < 1.0,
+        }
     }
 
     /// Where in the step [0, 1] the residual is enforced (and the algebraic unknowns live).
@@ -439,6 +460,16 @@ impl Transient {
         })
     }
 
+    /// The system marched.
+    pub fn system(&self) -> &System {
+        &self.system
+    }
+
+    /// The inputs of the march (their time is the start time).
+    pub fn inputs(&self) -> &Inputs {
+        &self.inputs
+    }
+
     /// The differential-unknown mask of the system.
     pub fn differential(&self) -> &[bool] {
         &self.differential
@@ -695,7 +726,9 @@ impl Transient {
     /// [`SolveError::SpuriousGrowth`] (reported as the failed step; the states before stand)
     /// when its amplitude (the largest element-centre displacement from `reference`) exceeds
     /// [`SPURIOUS_GROWTH_FACTOR`] × its initial amplitude × exp(max(rate, 0) t), where `rate` is
-    /// [`largest_growth_rate`] at `reference`. For a forced motion (a load applied at t = 0, a
+    /// [`largest_growth_rate`] at `reference`. With a damping scheme
+    /// ([`Scheme::damps_unresolved`]) the bound holds in the linear range only
+    /// ([`LINEAR_RANGE`]). For a forced motion (a load applied at t = 0, a
     /// gust) the bound does not hold; use [`Transient::run`].
     pub fn run_checked(
         &self,
@@ -747,13 +780,21 @@ impl Transient {
         }
         let reference = centre_displacements(&self.system, reference);
         let a0 = amplitude_about(&self.system, &march.state, &reference);
+        let linear_range = if params.scheme.damps_unresolved() {
+            let length: f64 = (0..self.system.n_elements())
+                .map(|e| self.system.element_length(e))
+                .sum();
+            LINEAR_RANGE * length
+        } else {
+            f64::INFINITY
+        };
         let since = march.time - self.inputs.time;
         let mut broken: Option<(f64, SolveError)> = None;
         let mut report = self.run_from(march, params, &mut |t, x| {
             observe(t, x);
             let amplitude = amplitude_about(&self.system, x, &reference);
             let bound = SPURIOUS_GROWTH_FACTOR * a0 * (rate.max(0.0) * (t - since)).exp();
-            if a0 > 0.0 && amplitude > bound && broken.is_none() {
+            if a0 > 0.0 && amplitude > bound && amplitude < linear_range && broken.is_none() {
                 broken = Some((
                     t,
                     SolveError::SpuriousGrowth {
