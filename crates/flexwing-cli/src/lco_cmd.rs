@@ -65,7 +65,7 @@ fn speeds(args: &LcoArgs) -> Result<Vec<f64>> {
 /// The time-marched flutter onset: where the early growth rate of the released points (not
 /// those continued from a cycle) first turns positive in increasing speed, interpolated, with
 /// the two released speeds that bracket it.
-fn marched_onset(points: &[LcoPoint]) -> Option<(f64, f64, f64)> {
+pub fn marched_onset(points: &[LcoPoint]) -> Option<(f64, f64, f64)> {
     let mut curve: Vec<(f64, f64)> = points
         .iter()
         .filter(|p| !p.continued)
@@ -137,7 +137,7 @@ pub fn run(args: &LcoArgs) -> Result<()> {
         l.model.title,
         if args.stall { ", ONERA stall" } else { "" }
     );
-    write_outputs(&dir, &title, &points)?;
+    write_outputs(&dir, "lco", &title, &points)?;
     table::commit_outputs()?;
     // The eigen flutter onset of the same range, refined to 0.01 m/s (flexwing::flutter).
     let mut ascending = speeds.clone();
@@ -209,7 +209,7 @@ pub fn run(args: &LcoArgs) -> Result<()> {
 }
 
 /// The markdown table of the sweep.
-fn summary_table(points: &[LcoPoint]) -> String {
+pub fn summary_table(points: &[LcoPoint]) -> String {
     let header = [
         "speed [m/s]",
         "linear Re s [1/s]",
@@ -256,9 +256,14 @@ fn summary_table(points: &[LcoPoint]) -> String {
     table::markdown_table(&header, &rows)
 }
 
-/// lco.csv (one row per speed, failures with their reason), lco.png/svg (amplitudes against
+/// STEM.csv (one row per speed, failures with their reason), STEM.png/svg (amplitudes against
 /// speed, settled cycles only).
-fn write_outputs(dir: &std::path::Path, title: &str, points: &[LcoPoint]) -> Result<()> {
+pub fn write_outputs(
+    dir: &std::path::Path,
+    stem: &str,
+    title: &str,
+    points: &[LcoPoint],
+) -> Result<()> {
     let header = [
         "speed_m_s",
         "linear_growth_rate_1_s",
@@ -312,7 +317,7 @@ fn write_outputs(dir: &std::path::Path, title: &str, points: &[LcoPoint]) -> Res
             ]
         })
         .collect();
-    table::write_csv_strings(&dir.join("lco.csv"), &header, &rows)?;
+    table::write_csv_strings(&dir.join(format!("{stem}.csv")), &header, &rows)?;
     let settled: Vec<(f64, (f64, f64, f64))> = points
         .iter()
         .filter_map(|p| Some((p.speed, p.settled()?)))
@@ -332,5 +337,5 @@ fn write_outputs(dir: &std::path::Path, title: &str, points: &[LcoPoint]) -> Res
             .collect(),
         Style::LinePoints,
     ));
-    plot::draw_stacked_png_svg(dir, "lco", title, &[amp, twist])
+    plot::draw_stacked_png_svg(dir, stem, title, &[amp, twist])
 }

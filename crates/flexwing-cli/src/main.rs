@@ -263,9 +263,10 @@ pub struct LcoArgs {
 
 #[derive(Args, Debug)]
 pub struct ReproduceArgs {
-    /// Run one study only: `wing` (Tables 2-3, Figs. 2-9, the cantilever wing) or `aircraft`
-    /// (Table 4, Figs. 10-13, the complete aircraft). Default: both.
-    #[arg(long, value_parser = ["wing", "aircraft"])]
+    /// Run one study only: `wing` (Tables 2-3, Figs. 2-9, the cantilever wing), `dynamics`
+    /// (limit cycles and a gust response of the wing, by time marching) or `aircraft` (Table 4,
+    /// Figs. 10-14, the complete aircraft). Default: all three.
+    #[arg(long, value_parser = ["wing", "dynamics", "aircraft"])]
     pub study: Option<String>,
     /// Output folder (default: out/reproduce).
     #[arg(long, value_name = "DIR")]

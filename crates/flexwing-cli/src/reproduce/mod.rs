@@ -3,6 +3,7 @@
 
 mod aircraft;
 mod angle_of_attack;
+mod dynamics;
 mod linear;
 mod structure;
 mod tip_load;
@@ -101,6 +102,10 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
             "fig6".into(),
             fig6(&dir, &mut report, &tip_curves, &upward)?,
         );
+    }
+    if args.study.as_deref().is_none_or(|s| s == "dynamics") {
+        out.insert("dynamics_lco".into(), dynamics::lco(&dir, &mut report)?);
+        out.insert("dynamics_gust".into(), dynamics::gust(&dir, &mut report)?);
     }
     if plane {
         out.insert("table4".into(), aircraft::table4(&dir, &mut report)?);
