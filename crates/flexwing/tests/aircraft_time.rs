@@ -518,18 +518,9 @@ fn invariants(
         let r = model.elements[e].midpoint + s.u - point;
         linear += dl * t * s.p;
         angular += dl * (r.cross(&(t * s.p)) + t * s.h);
-        let ph = Vector6::new(s.p[0], s.p[1], s.p[2], s.h[0], s.h[1], s.h[2]);
-        let fm = Vector6::new(
-            s.force[0],
-            s.force[1],
-            s.force[2],
-            s.moment[0],
-            s.moment[1],
-            s.moment[2],
-        );
-        energy += 0.5
-            * dl
-            * ((inverse_mass * ph).dot(&ph) + (model.elements[e].section.compliance * fm).dot(&fm));
+        let (kinetic, strain) =
+            common::energy_densities(&s, inverse_mass, &model.elements[e].section.compliance);
+        energy += dl * (kinetic + strain);
     }
     (linear, angular, energy)
 }

@@ -7,7 +7,6 @@ use flexwing::static_solve::{self, SteadyParams};
 use flexwing::system::{System, SystemOptions};
 use flexwing::transient::{Scheme, Transient, TransientParams};
 use flexwing::Model;
-use nalgebra::Vector6;
 
 /// Kinetic energy ½ [P;H]ᵀ M⁻¹ [P;H] ΔL of the elements of `x` and their strain energy
 /// ½ [F;M]ᵀ S [F;M] ΔL (theory §2.2-2.3), each summed over the elements.
@@ -15,19 +14,11 @@ fn energies(model: &Model, system: &System, x: &[f64]) -> (f64, f64) {
     let mut kinetic = 0.0;
     let mut strain = 0.0;
     for (e, el) in model.elements.iter().enumerate() {
-        let s = system.element_state(x, e);
-        let ph = Vector6::new(s.p[0], s.p[1], s.p[2], s.h[0], s.h[1], s.h[2]);
-        let fm = Vector6::new(
-            s.force[0],
-            s.force[1],
-            s.force[2],
-            s.moment[0],
-            s.moment[1],
-            s.moment[2],
-        );
         let minv = el.section.mass.try_inverse().unwrap();
-        kinetic += 0.5 * ph.dot(&(minv * ph)) * el.length;
-        strain += 0.5 * fm.dot(&(el.section.compliance * fm)) * el.length;
+        let (k, s) =
+            common::energy_densities(&system.element_state(x, e), &minv, &el.section.compliance);
+        kinetic += k * el.length;
+        strain += s * el.length;
     }
     (kinetic, strain)
 }

@@ -46,9 +46,10 @@ fn stalled_wing(overrides: &[&str]) -> Model {
         .unwrap()
 }
 
-#[test]
-fn the_stalled_wing_jacobians_match_complex_step() {
-    let model = stalled_wing(&["flight.root_aoa_deg=15", "structure.stiffness_factor=100"]);
+/// The stalled wing with `overrides`, its steady state and a generic rate vector (to test
+/// Jacobians away from a steady state).
+fn state_with_rates(overrides: &[&str]) -> (System, Vec<f64>, Vec<f64>) {
+    let model = stalled_wing(overrides);
     let system = System::new(&model).unwrap();
     let x = static_solve::solve(&system, &SteadyParams::default(), None)
         .unwrap()
@@ -56,6 +57,13 @@ fn the_stalled_wing_jacobians_match_complex_step() {
     let xd: Vec<f64> = (0..x.len())
         .map(|i| 1e-3 * ((i % 5) as f64 - 2.0))
         .collect();
+    (system, x, xd)
+}
+
+#[test]
+fn the_stalled_wing_jacobians_match_complex_step() {
+    let (system, x, xd) =
+        state_with_rates(&["flight.root_aoa_deg=15", "structure.stiffness_factor=100"]);
     let (ea, eb) = jacobian_errors(&system, system.operating_point(), &x, &xd);
     assert!(ea < 1e-10 && eb < 1e-10, "{ea:e} {eb:e}");
 }
@@ -121,14 +129,7 @@ fn the_stall_rows_match_finite_differences_attached_and_stalled() {
             "stalled, 15 deg",
         ),
     ] {
-        let model = stalled_wing(&sets);
-        let system = System::new(&model).unwrap();
-        let x = static_solve::solve(&system, &SteadyParams::default(), None)
-            .unwrap()
-            .x;
-        let xd: Vec<f64> = (0..x.len())
-            .map(|i| 1e-3 * ((i % 5) as f64 - 2.0))
-            .collect();
+        let (system, x, xd) = state_with_rates(&sets);
         let e = stall_rows_against_finite_differences(&system, &x, &xd);
         assert!(e < 1e-6, "{name}: {e:e}");
     }

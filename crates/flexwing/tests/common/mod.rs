@@ -66,3 +66,25 @@ pub fn jacobian_errors(sys: &System, inputs: &Inputs, x: &[f64], xd: &[f64]) -> 
     }
     (err_a / max_a, err_b / max_b)
 }
+
+/// Kinetic and strain energy per unit length of an element state (theory §2.2-2.3):
+/// ½ [P;H]ᵀ M⁻¹ [P;H] and ½ [F;M]ᵀ S [F;M], with the section's inverse mass and compliance.
+pub fn energy_densities(
+    s: &flexwing::system::ElementState,
+    inverse_mass: &nalgebra::Matrix6<f64>,
+    compliance: &nalgebra::Matrix6<f64>,
+) -> (f64, f64) {
+    let ph = nalgebra::Vector6::new(s.p[0], s.p[1], s.p[2], s.h[0], s.h[1], s.h[2]);
+    let fm = nalgebra::Vector6::new(
+        s.force[0],
+        s.force[1],
+        s.force[2],
+        s.moment[0],
+        s.moment[1],
+        s.moment[2],
+    );
+    (
+        0.5 * (inverse_mass * ph).dot(&ph),
+        0.5 * (compliance * fm).dot(&fm),
+    )
+}
