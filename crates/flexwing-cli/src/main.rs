@@ -180,7 +180,7 @@ pub struct SimulateArgs {
     /// A discrete 1-cos gust: `W0,H` or `W0,H,T0` (peak velocity [m/s], upward along a3;
     /// gradient length [m], the gust is 2H long; the time its edge reaches the origin of frame a
     /// [s], default 0.1). The march then starts from the undisturbed steady state (or trim)
-    /// instead of a release.
+    /// instead of a release. Overrides the deck's `[gust]` table.
     #[arg(long, allow_hyphen_values = true)]
     pub gust: Option<String>,
     /// Continuous vertical turbulence, Dryden spectrum: `SIGMA,L` or `SIGMA,L,SEED` (RMS

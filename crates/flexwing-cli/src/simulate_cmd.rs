@@ -359,6 +359,11 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     // One read of the deck; an enabled [trim] makes it a free-flying aircraft (with a clamped
     // support that is a deck error, which the aircraft path reports).
     let mut deck = read_deck(&args.deck, BUILTIN_WING)?;
+    // --gust overrides the deck's [gust] table.
+    let gust = match gust {
+        Some(g) => Some(g),
+        None => deck.gust()?,
+    };
     if args.stall && deck.enable_generic_stall().is_empty() {
         eprintln!(
             "note: --stall: no lifting member of {} without a stall table of its own",

@@ -520,3 +520,47 @@ fn simulate_with_stall_adds_the_generic_table() {
     );
     assert!(with["failure"].is_null());
 }
+
+#[test]
+fn a_gust_table_in_the_deck_is_flown_and_a_bad_one_is_named() {
+    let dir = temp_dir("deck-gust");
+    // The [gust] table gives the same march as the same gust on the command line.
+    let text = format!(
+        "{}\n[gust]\namplitude = 1.0\ngradient_length = 10.0\nstart_time = 0.05\n",
+        flexwing::deck::PATIL_WING
+    );
+    std::fs::write(dir.join("gust.toml"), &text).unwrap();
+    let common = ["--steps", "60", "--dt", "0.01", "--json", "--out", "g"];
+    let from_deck = flexwing_json(
+        &[&["simulate", "gust.toml"][..], &common[..]].concat(),
+        &dir,
+    );
+    let from_flag = flexwing_json(
+        &[&["simulate", "--gust", "1,10,0.05"][..], &common[..]].concat(),
+        &dir,
+    );
+    let peak = |v: &serde_json::Value| v["peak_u3_or_theta1_last_tenth"].as_f64().unwrap();
+    assert_eq!(peak(&from_deck), peak(&from_flag));
+    assert!(peak(&from_deck) > 1e-3, "{from_deck}");
+    // A gust longer than anything sensible is an error naming its field.
+    std::fs::write(
+        dir.join("long.toml"),
+        text.replace("gradient_length = 10.0", "gradient_length = 1e6"),
+    )
+    .unwrap();
+    let out = flexwing(&["simulate", "long.toml", "--out", "bad"], &dir);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("gust.gradient_length"), "{err}");
+    std::fs::write(
+        dir.join("dir.toml"),
+        format!("{text}direction = [0.0, 0.0, 0.0]\n"),
+    )
+    .unwrap();
+    let out = flexwing(&["static", "dir.toml", "--out", "bad"], &dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("gust.direction"),
+        "{err}"
+    );
+}

@@ -42,7 +42,7 @@ pub use sections::{SectionInertias, SectionStiffness, SectionSummary};
 
 pub use schema::{
     AeroSettings, ControlInput, ControlKindInput, Deck, DistributedLoadInput, FlightSettings,
-    FrameInput, GravityInput, InertiaAxis, LumpedInertia, LumpedMassInput, MemberInput,
+    FrameInput, GravityInput, GustInput, InertiaAxis, LumpedInertia, LumpedMassInput, MemberInput,
     PointLoadInput, Rigidity, SectionInput, SolverSettings, StallSettings, StructureSettings,
     SupportKind, TrimInput,
 };
@@ -220,7 +220,11 @@ impl Deck {
     ///
     /// Validates every field first, so this also checks a deck assembled in code.
     pub fn to_model(&self) -> Result<Model, DeckError> {
-        mesh::build(self).map_err(|e| e.in_file(&self.file_name))
+        let model = mesh::build(self).map_err(|e| e.in_file(&self.file_name))?;
+        // The [gust] table is an input of the march, not of the model: checked here too, so
+        // that a bad one is reported when the deck is loaded.
+        self.gust()?;
+        Ok(model)
     }
 
     /// Solver settings from `[solver]`, with defaults for absent keys.
@@ -242,6 +246,42 @@ impl Deck {
     /// The `[controls.NAME]` tables, in name order (the order of `Model::controls`).
     pub fn controls(&self) -> &std::collections::BTreeMap<String, ControlInput> {
         &self.controls
+    }
+
+    /// The gust of the `[gust]` table, if given, checked (the error names the field).
+    pub fn gust(&self) -> Result<Option<crate::gust::Gust>, DeckError> {
+        let Some(g) = &self.gust else {
+            return Ok(None);
+        };
+        let error = |field: &str, message: String| DeckError {
+            file: self.file_name.clone(),
+            field: format!("gust.{field}"),
+            message,
+        };
+        let d = nalgebra::Vector3::from(g.direction);
+        if !(d.iter().all(|v| v.is_finite()) && d.norm() > 0.0) {
+            return Err(error(
+                "direction",
+                format!("must be a finite, nonzero vector (got {:?})", g.direction),
+            ));
+        }
+        let gust = crate::gust::Gust {
+            amplitude: g.amplitude,
+            gradient_length: g.gradient_length,
+            direction: d.normalize(),
+            start_time: g.start_time,
+        };
+        gust.check().map_err(|message| {
+            let field = if message.contains("gradient length") {
+                "gradient_length"
+            } else if message.contains("velocity") {
+                "amplitude"
+            } else {
+                "start_time"
+            };
+            error(field, message)
+        })?;
+        Ok(Some(gust))
     }
 
     /// The `[trim]` table, if given.

@@ -63,9 +63,37 @@ pub struct Deck {
     /// Trim of a free-flying model (default: none; required when no point is clamped).
     #[serde(default)]
     pub trim: Option<TrimInput>,
+    /// A discrete 1-cos gust for time marching (default: none; `simulate --gust` overrides it).
+    #[serde(default)]
+    pub gust: Option<GustInput>,
     /// Name the deck was loaded from, used in error messages.
     #[serde(skip)]
     pub(crate) file_name: String,
+}
+
+/// `[gust]`: a discrete 1-cos gust, frozen in the air and convected at the flight speed
+/// ([`crate::gust::Gust`]).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, expecting = "a [gust] table")]
+pub struct GustInput {
+    /// Peak gust velocity w₀ [m/s], along `direction`.
+    pub amplitude: f64,
+    /// Gradient length H [m] (the gust is 2H long; CS-25.341 uses 9-107 m).
+    pub gradient_length: f64,
+    /// Time at which the gust edge reaches the origin of frame a [s] (default 0.1).
+    #[serde(default = "default_gust_start")]
+    pub start_time: f64,
+    /// Direction of the gust velocity, a-components, normalised (default [0, 0, 1]: upward).
+    #[serde(default = "default_gust_direction")]
+    pub direction: [f64; 3],
+}
+
+fn default_gust_start() -> f64 {
+    0.1
+}
+
+fn default_gust_direction() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
 }
 
 /// Support condition of a key point.
