@@ -212,6 +212,15 @@ pub struct SimulateArgs {
     /// docs/theory-notes.md) and the default laws.
     #[arg(long)]
     pub stall: bool,
+    /// Elements to watch, e.g. `0,3,7` (numbered from 0 along the mesh, as in the JSON's
+    /// `watched_element`): watched.csv gets each one's displacement change, twist change and
+    /// bending moment M2 change at every step.
+    #[arg(long, value_delimiter = ',')]
+    pub watch: Vec<usize>,
+    /// Write the deformed shape every K steps (frames/frame_NNNNNN.csv: node positions in frame
+    /// a; frames/index.csv: frame number and time), for animation; at most 10 000 frames.
+    #[arg(long, value_name = "K")]
+    pub frames: Option<usize>,
     /// For a free-flying aircraft: the flight mode to release along (phugoid, short_period,
     /// dutch_roll, roll, spiral; default phugoid); the march starts from the trim.
     #[arg(long)]

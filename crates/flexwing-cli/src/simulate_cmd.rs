@@ -52,6 +52,9 @@ pub fn parse_scheme(spec: &str) -> Result<Scheme> {
 /// the steps: 1e7 steps of the 8-element wing take hours).
 pub const MAX_STEPS: usize = 10_000_000;
 
+/// Most shape frames of one run (`--frames`).
+const MAX_FRAMES: usize = 10_000;
+
 /// Most points drawn per curve of the history plot; a longer history is thinned evenly (every
 /// k-th step), the CSV file keeps every step.
 const MAX_PLOT_POINTS: usize = 20_000;
@@ -197,6 +200,18 @@ pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
             "--dt: the time step dt must be positive and finite (got {})",
             args.dt
         );
+    }
+    if let Some(k) = args.frames {
+        if k == 0 {
+            bail!("--frames: the frame interval must be at least 1 step");
+        }
+        if args.tol.is_none() && march_length(args)?.0 / k + 1 > MAX_FRAMES {
+            bail!(
+                "--frames: {} steps every {k} steps is more than {MAX_FRAMES} frames; use a \
+                 larger interval",
+                march_length(args)?.0
+            );
+        }
     }
     if let Some(tol) = args.tol {
         if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
@@ -394,6 +409,12 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             ua.total_cmp(&ub)
         })
         .unwrap_or(0);
+    if let Some(&e) = args.watch.iter().find(|&&e| e >= system.n_elements()) {
+        bail!(
+            "--watch: element {e} does not exist (the model has {} elements, numbered from 0)",
+            system.n_elements()
+        );
+    }
     let (steps, duration) = march_length(args)?;
     let adaptive = args.tol.map(|tolerance| StepControl {
         tolerance,
@@ -465,6 +486,36 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     // most MAX_PLOT_POINTS rows for the plot.
     let mut csv = table::CsvStream::create(&dir.join("history.csv"), &header)?;
     let thin = (steps + 1).div_ceil(MAX_PLOT_POINTS).max(1);
+    let watched_header: Vec<String> = std::iter::once("time_s".to_string())
+        .chain(args.watch.iter().flat_map(|e| {
+            ["du1_m", "du2_m", "du3_m", "dtwist_rad", "dm2_n_m"].map(|c| format!("e{e}_{c}"))
+        }))
+        .collect();
+    let mut watched = if args.watch.is_empty() {
+        None
+    } else {
+        let names: Vec<&str> = watched_header.iter().map(String::as_str).collect();
+        Some(table::CsvStream::create(&dir.join("watched.csv"), &names)?)
+    };
+    let watched0: Vec<(nalgebra::Vector3<f64>, f64, f64)> = args
+        .watch
+        .iter()
+        .map(|&e| {
+            let s = system.element_state(&x0, e);
+            (
+                s.u,
+                flexwing::rotation::rotation_vector(&s.theta)[0],
+                s.moment[1],
+            )
+        })
+        .collect();
+    let frames_dir = dir.join("frames");
+    if args.frames.is_some() {
+        std::fs::create_dir_all(&frames_dir)
+            .with_context(|| format!("--frames: cannot create {}", frames_dir.display()))?;
+    }
+    let mut frame_index: Vec<Vec<f64>> = Vec::new();
+    let mut step_count = 0usize;
     let mut plotted: Vec<[f64; 3]> = Vec::new();
     let mut peaks: Vec<f64> = Vec::new();
     let mut write_error: Option<anyhow::Error> = None;
@@ -490,6 +541,44 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
                 write_error = Some(err);
             }
         }
+        if let Some(w) = watched.as_mut() {
+            let mut row = vec![t];
+            for (&e, (u0, w0, m0)) in args.watch.iter().zip(&watched0) {
+                let s = system.element_state(x, e);
+                let du = s.u - u0;
+                row.extend([
+                    du[0],
+                    du[1],
+                    du[2],
+                    flexwing::rotation::rotation_vector(&s.theta)[0] - w0,
+                    s.moment[1] - m0,
+                ]);
+            }
+            if write_error.is_none() {
+                if let Err(err) = w.push(&row) {
+                    write_error = Some(err);
+                }
+            }
+        }
+        if let Some(k) = args.frames {
+            if step_count.is_multiple_of(k)
+                && frame_index.len() < MAX_FRAMES
+                && write_error.is_none()
+            {
+                let rows: Vec<Vec<f64>> = system
+                    .deformed_nodes(x)
+                    .iter()
+                    .enumerate()
+                    .map(|(j, p)| vec![j as f64, p[0], p[1], p[2]])
+                    .collect();
+                let name = frames_dir.join(format!("frame_{:06}.csv", frame_index.len()));
+                match table::write_csv(&name, &["node", "x_m", "y_m", "z_m"], &rows) {
+                    Ok(()) => frame_index.push(vec![frame_index.len() as f64, t]),
+                    Err(err) => write_error = Some(err),
+                }
+            }
+        }
+        step_count += 1;
         if peaks.len().is_multiple_of(thin) {
             plotted.push([t, du[2], dth[0]]);
         }
@@ -515,6 +604,16 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
         return Err(err);
     }
     csv.finish()?;
+    if let Some(w) = watched {
+        w.finish()?;
+    }
+    if args.frames.is_some() {
+        table::write_csv(
+            &frames_dir.join("index.csv"),
+            &["frame", "time_s"],
+            &frame_index,
+        )?;
+    }
     let mut u3 = Chart::new("", "", "u3 - steady [m]");
     u3.series.push(Series::new(
         "",

@@ -564,3 +564,55 @@ fn a_gust_table_in_the_deck_is_flown_and_a_bad_one_is_named() {
         "{err}"
     );
 }
+
+#[test]
+fn simulate_writes_watched_elements_and_shape_frames() {
+    let dir = temp_dir("simulate-frames");
+    let out = flexwing(
+        &[
+            "simulate", "--steps", "100", "--frames", "25", "--watch", "0,7", "--out", "s",
+        ],
+        &dir,
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The watched tip element starts at the release (1 cm, the default amplitude, is its
+    // largest element-centre displacement) and its columns match history.csv's watched ones.
+    let watched = std::fs::read_to_string(dir.join("s/watched.csv")).unwrap();
+    let mut lines = watched.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 11);
+    assert_eq!(header[8], "e7_du3_m");
+    let first: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert!((first[8] - 0.01).abs() < 1e-12, "{first:?}");
+    assert_eq!(watched.lines().count(), 102);
+    let history = std::fs::read_to_string(dir.join("s/history.csv")).unwrap();
+    let du3 = |text: &str, column: usize| -> Vec<String> {
+        text.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(column).unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(du3(&watched, 8), du3(&history, 3));
+    // Frames at steps 0, 25, 50, 75, 100: node positions of the 9 nodes; the root stays put.
+    let index = std::fs::read_to_string(dir.join("s/frames/index.csv")).unwrap();
+    assert_eq!(index.lines().count(), 6, "{index}");
+    let frame = std::fs::read_to_string(dir.join("s/frames/frame_000004.csv")).unwrap();
+    assert_eq!(frame.lines().count(), 10);
+    assert!(
+        frame.lines().nth(1).unwrap().starts_with("0,0,0,0"),
+        "{frame}"
+    );
+    // A watched element that does not exist is named.
+    let out = flexwing(&["simulate", "--watch", "8", "--out", "bad"], &dir);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--watch: element 8"));
+}
