@@ -62,6 +62,23 @@ fn speeds(args: &LcoArgs) -> Result<Vec<f64>> {
     Ok(s)
 }
 
+/// The first flutter onset [m/s] of a stability sweep over `speeds` (increasing), refined to
+/// 0.01 m/s (flexwing::flutter): the eigen speed an LCO sweep is compared with.
+pub fn eigen_flutter_onset(
+    model: &flexwing::Model,
+    options: &flexwing::system::SystemOptions,
+    speeds: Vec<f64>,
+    steady: flexwing::static_solve::SteadyParams,
+) -> Result<Option<f64>> {
+    let params = flexwing::flutter::StabilityParams {
+        speeds,
+        steady,
+        ..Default::default()
+    };
+    let r = flexwing::flutter::sweep(model, options, &params)?;
+    Ok(flexwing::study::first_flutter_onset(&r).map(|f| f.speed))
+}
+
 /// The time-marched flutter onset: where the early growth rate of the released points (not
 /// those continued from a cycle) first turns positive in increasing speed, interpolated, with
 /// the two released speeds that bracket it.
@@ -142,20 +159,11 @@ pub fn run(args: &LcoArgs) -> Result<()> {
     // The eigen flutter onset of the same range, refined to 0.01 m/s (flexwing::flutter).
     let mut ascending = speeds.clone();
     ascending.sort_by(f64::total_cmp);
-    let stability = flexwing::flutter::sweep(
-        &l.model,
-        &l.deck.system_options(true),
-        &flexwing::flutter::StabilityParams {
-            speeds: ascending,
-            steady,
-            ..Default::default()
-        },
-    );
-    let eigen_onset = stability
-        .as_ref()
-        .ok()
-        .and_then(flexwing::study::first_flutter_onset)
-        .map(|f| f.speed);
+    // A failed eigen sweep leaves the marched onset without its comparison, not the run.
+    let eigen_onset =
+        eigen_flutter_onset(&l.model, &l.deck.system_options(true), ascending, steady)
+            .ok()
+            .flatten();
     let marched = marched_onset(&points);
     if args.deck.json {
         emit(&format!(

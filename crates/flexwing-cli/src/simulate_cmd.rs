@@ -205,11 +205,11 @@ pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
         if k == 0 {
             bail!("--frames: the frame interval must be at least 1 step");
         }
-        if args.tol.is_none() && march_length(args)?.0 / k + 1 > MAX_FRAMES {
+        let steps = march_length(args)?.0;
+        if args.tol.is_none() && steps / k + 1 > MAX_FRAMES {
             bail!(
-                "--frames: {} steps every {k} steps is more than {MAX_FRAMES} frames; use a \
-                 larger interval",
-                march_length(args)?.0
+                "--frames: {steps} steps every {k} steps is more than {MAX_FRAMES} frames; use a \
+                 larger interval"
             );
         }
     }
@@ -515,7 +515,6 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             .with_context(|| format!("--frames: cannot create {}", frames_dir.display()))?;
     }
     let mut frame_index: Vec<Vec<f64>> = Vec::new();
-    let mut step_count = 0usize;
     let mut plotted: Vec<[f64; 3]> = Vec::new();
     let mut peaks: Vec<f64> = Vec::new();
     let mut write_error: Option<anyhow::Error> = None;
@@ -560,8 +559,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
                 }
             }
         }
+        // `peaks` has one entry per state observed before this one: its length is the step.
         if let Some(k) = args.frames {
-            if step_count.is_multiple_of(k)
+            if peaks.len().is_multiple_of(k)
                 && frame_index.len() < MAX_FRAMES
                 && write_error.is_none()
             {
@@ -578,7 +578,6 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
                 }
             }
         }
-        step_count += 1;
         if peaks.len().is_multiple_of(thin) {
             plotted.push([t, du[2], dth[0]]);
         }

@@ -271,16 +271,7 @@ impl Deck {
             direction: d.normalize(),
             start_time: g.start_time,
         };
-        gust.check().map_err(|message| {
-            let field = if message.contains("gradient length") {
-                "gradient_length"
-            } else if message.contains("velocity") {
-                "amplitude"
-            } else {
-                "start_time"
-            };
-            error(field, message)
-        })?;
+        gust.check().map_err(|e| error(e.field, e.message))?;
         Ok(Some(gust))
     }
 

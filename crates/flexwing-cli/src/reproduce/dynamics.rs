@@ -29,16 +29,12 @@ pub(super) fn lco(dir: &Path, report: &mut String) -> Result<serde_json::Value> 
         "Limit cycles of the Patil wing (8 elements, 0°, no gravity), released 1 cm along the least-stable mode",
         &points,
     )?;
-    let eigen = run_sweep(
+    let eigen_onset = crate::lco_cmd::eigen_flutter_onset(
         &model,
         &SystemOptions::default(),
-        &flutter::StabilityParams {
-            speeds: speeds(30.0, 36.0, 0.5),
-            ..Default::default()
-        },
-        true,
+        speeds(30.0, 36.0, 0.5),
+        steady,
     )?;
-    let eigen_onset = study::first_flutter_onset(&eigen).map(|f| f.speed);
     let marched = crate::lco_cmd::marched_onset(&points);
     let _ = writeln!(
         report,

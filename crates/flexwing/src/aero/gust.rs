@@ -41,6 +41,27 @@ pub struct Gust {
     pub start_time: f64,
 }
 
+/// A gust value out of range: the field (as in the deck's `[gust]` table) and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GustError {
+    /// `gradient_length`, `amplitude`, `start_time` or `direction`.
+    pub field: &'static str,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl GustError {
+    fn new(field: &'static str, message: String) -> Self {
+        Self { field, message }
+    }
+}
+
+impl std::fmt::Display for GustError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
 impl Gust {
     /// An upward (a3) 1-cos gust of peak `amplitude` [m/s] and gradient length `gradient_length`
     /// [m] whose edge reaches the origin of frame a at `start_time` [s].
@@ -54,37 +75,50 @@ impl Gust {
     }
 
     /// Checks the gust: finite, a gradient length in (0, [`MAX_GRADIENT_LENGTH`]], a peak within
-    /// ±[`MAX_GUST_VELOCITY`] and a unit direction. The error says which value is wrong.
-    pub fn check(&self) -> Result<(), String> {
+    /// ±[`MAX_GUST_VELOCITY`] and a unit direction. The error names the field that is wrong
+    /// and says why.
+    pub fn check(&self) -> Result<(), GustError> {
         if !(self.gradient_length.is_finite()
             && self.gradient_length > 0.0
             && self.gradient_length <= MAX_GRADIENT_LENGTH)
         {
-            return Err(format!(
-                "the gust gradient length must be positive and at most {MAX_GRADIENT_LENGTH} m \
-                 (got {} m; CS-25.341 uses 9-107 m)",
-                self.gradient_length
+            return Err(GustError::new(
+                "gradient_length",
+                format!(
+                    "the gust gradient length must be positive and at most \
+                     {MAX_GRADIENT_LENGTH} m (got {} m; CS-25.341 uses 9-107 m)",
+                    self.gradient_length
+                ),
             ));
         }
         if !(self.amplitude.is_finite() && self.amplitude.abs() <= MAX_GUST_VELOCITY) {
-            return Err(format!(
-                "the gust velocity must be finite and at most {MAX_GUST_VELOCITY} m/s in size \
-                 (got {} m/s)",
-                self.amplitude
+            return Err(GustError::new(
+                "amplitude",
+                format!(
+                    "the gust velocity must be finite and at most {MAX_GUST_VELOCITY} m/s in \
+                     size (got {} m/s)",
+                    self.amplitude
+                ),
             ));
         }
         if !self.start_time.is_finite() {
-            return Err(format!(
-                "the gust start time must be finite (got {})",
-                self.start_time
+            return Err(GustError::new(
+                "start_time",
+                format!(
+                    "the gust start time must be finite (got {})",
+                    self.start_time
+                ),
             ));
         }
         let unit = (self.direction.norm() - 1.0).abs() < 1e-9;
         if !unit {
-            return Err(format!(
-                "the gust direction must be a unit vector (got {:?}, length {})",
-                self.direction.as_slice(),
-                self.direction.norm()
+            return Err(GustError::new(
+                "direction",
+                format!(
+                    "the gust direction must be a unit vector (got {:?}, length {})",
+                    self.direction.as_slice(),
+                    self.direction.norm()
+                ),
             ));
         }
         Ok(())
@@ -153,12 +187,12 @@ mod tests {
     #[test]
     fn bad_gusts_are_named() {
         let mut g = Gust::vertical(2.0, 1e6, 0.0);
-        assert!(g.check().unwrap_err().contains("gradient length"));
+        assert!(g.check().unwrap_err().message.contains("gradient length"));
         g.gradient_length = 10.0;
         g.amplitude = f64::NAN;
-        assert!(g.check().unwrap_err().contains("gust velocity"));
+        assert!(g.check().unwrap_err().message.contains("gust velocity"));
         g.amplitude = 1.0;
         g.direction = Vector3::new(0.0, 0.0, 2.0);
-        assert!(g.check().unwrap_err().contains("unit vector"));
+        assert!(g.check().unwrap_err().message.contains("unit vector"));
     }
 }

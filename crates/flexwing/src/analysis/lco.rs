@@ -20,7 +20,7 @@ use crate::error::SolveError;
 use crate::rotation::rotation_vector;
 use crate::static_solve::{self, SteadyParams};
 use crate::system::{Inputs, System};
-use crate::transient::{release_along, MarchState, Transient, TransientParams};
+use crate::transient::{release_along, roots_about, MarchState, Transient, TransientParams};
 
 /// Where the motion is watched: the flatwise displacement u3 and the twist (rotation about a1)
 /// of one element's centre, relative to the steady state.
@@ -514,20 +514,19 @@ fn lco_point(
     };
     let attempt = || -> Result<(Option<f64>, LimitCycle, Vec<f64>), SolveError> {
         let x0 = static_solve::solve_at(system, inputs, steady, guess.as_deref())?.x;
-        // The 8 lowest oscillatory modes, and as many more as the ONERA stall states add (the
-        // stall law's roots, heavily damped: never the least stable).
-        let count = 8 + crate::modes::stall_states(system) / 2;
-        let modes: Vec<_> = crate::modes::modes_at(system, inputs, &x0, count)?
+        // The 8 lowest oscillatory modes (the stall law's roots come on top, heavily damped:
+        // never the least stable) without the undamped ones.
+        let (modes, unstable) = roots_about(system, inputs, &x0, 8)?;
+        let modes: Vec<_> = modes
             .into_iter()
             .filter(|m| m.eigenvalue.re.abs() > UNDAMPED * m.eigenvalue.norm())
             .collect();
-        let unstable = crate::modes::unstable_real_roots_at(system, inputs, &x0)?;
         let rate = modes
             .iter()
             .chain(&unstable)
             .map(|m| m.eigenvalue.re)
             .fold(f64::NEG_INFINITY, f64::max);
-        let start = match from_cycle.clone() {
+        let start = match from_cycle {
             Some(s) => s,
             None => {
                 let least_stable = modes

@@ -411,9 +411,11 @@ fn factor_near<L>(
 }
 
 /// Largest pencil [`eigen_near`] solves by dense QZ when its Krylov searches fall short. The
-/// unblocked QZ takes about 0.05 s at n = 262 (the stalled 8-element wing) and 4.6 s at about
-/// 1000 (measured: a stiff aircraft whose first search asks for more roots than it has, which
-/// modes_at then retries with fewer, spent that long in a QZ that found them missing too).
+/// unblocked QZ takes about 0.05 s at n = 262 (the stalled 8-element wing). Measured on the
+/// stiff aircraft's `simulate` (whose first searches ask for more roots than the pencil has,
+/// and modes_at retries with fewer): 2.8 s without the fallback, 7.4 s with it up to 1000
+/// unknowns, 3.9 s up to 400; QZ only confirmed the roots were missing. Hence this bound and
+/// the fallback only after rejected Ritz pairs.
 const DENSE_FALLBACK_MAX: usize = 400;
 
 /// The `count` eigenvalues of the pencil nearest the (complex) shift, by shift-invert Krylov-Schur.
@@ -450,12 +452,11 @@ pub fn eigen_near(
     };
     let mut found: Vec<Eigenpair> = Vec::new();
     let mut rejected = 0;
-    let mut attempt = 0usize;
-    loop {
+    for attempt in 0..3usize {
         // Pairs of earlier attempts; one attempt never returns the same pair twice, so only these
         // can be duplicates (a double root keeps both of its vectors).
         let earlier = found.len();
-        let max_dim = ((2 * count + 20) << attempt.min(2)).min(n);
+        let max_dim = ((2 * count + 20) << attempt).min(n);
         let (vals, vecs) = krylov.search(count, max_dim, attempt);
         for (k, &mu) in vals.iter().enumerate() {
             if mu.norm() == 0.0 {
@@ -478,10 +479,6 @@ pub fn eigen_near(
         if found.len() >= count {
             break;
         }
-        attempt += 1;
-        if attempt >= 3 {
-            break;
-        }
     }
     if found.len() < count && rejected > 0 && n <= DENSE_FALLBACK_MAX {
         // A cluster of nearly equal roots (the ONERA stall law of identical elements: 8 copies
@@ -489,12 +486,12 @@ pub fn eigen_near(
         // fail the residual check; a small pencil then gets every root by dense QZ. (Without
         // rejected pairs the pencil has fewer finite roots than asked for, which QZ would only
         // confirm.)
-        let mut all: Vec<Eigenpair> = dense_pairs(pencil)?
+        let all: Vec<Eigenpair> = dense_pairs(pencil)?
             .into_iter()
             .filter(|p| pencil.relative_residual(p.value, &p.vector) <= MAX_RELATIVE_RESIDUAL)
             .collect();
         if all.len() >= count {
-            found = std::mem::take(&mut all);
+            found = all;
         }
     }
     if found.len() < count {

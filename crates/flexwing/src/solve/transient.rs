@@ -66,8 +66,22 @@ pub const SPURIOUS_GROWTH_FACTOR: f64 = 3.0;
 /// amplitude.
 pub const LINEAR_RANGE: f64 = 0.01;
 
-/// The largest real part [1/s] of the linearised roots about the steady state `x` at `inputs`:
-/// the `count` lowest oscillatory modes and any real root s > 0 (the growth rate a free motion
+/// The roots that bound a free motion about the steady state `x` at `inputs`: the `count`
+/// lowest oscillatory modes of the structure (asking for as many more as the ONERA stall states
+/// add among the lowest, see [`crate::modes::stall_states`]) and the real roots s > 0.
+pub fn roots_about(
+    system: &System,
+    inputs: &Inputs,
+    x: &[f64],
+    count: usize,
+) -> Result<(Vec<crate::modes::Mode>, Vec<crate::modes::Mode>), SolveError> {
+    let count = count + crate::modes::stall_states(system) / 2;
+    let modes = crate::modes::modes_at(system, inputs, x, count)?;
+    let unstable = crate::modes::unstable_real_roots_at(system, inputs, x)?;
+    Ok((modes, unstable))
+}
+
+/// The largest real part [1/s] of the roots of [`roots_about`] (the growth rate a free motion
 /// about `x` may have, to first order).
 pub fn largest_growth_rate(
     system: &System,
@@ -75,10 +89,7 @@ pub fn largest_growth_rate(
     x: &[f64],
     count: usize,
 ) -> Result<f64, SolveError> {
-    // The ONERA stall states add roots among the lowest: ask for as many more.
-    let count = count + crate::modes::stall_states(system) / 2;
-    let modes = crate::modes::modes_at(system, inputs, x, count)?;
-    let unstable = crate::modes::unstable_real_roots_at(system, inputs, x)?;
+    let (modes, unstable) = roots_about(system, inputs, x, count)?;
     Ok(modes
         .iter()
         .chain(&unstable)
@@ -86,7 +97,6 @@ pub fn largest_growth_rate(
         .fold(f64::NEG_INFINITY, f64::max))
 }
 
-/// The largest element-centre displacement of `x` from `reference` [m].
 /// The element-centre displacements `reference` has, for [`amplitude_about`].
 fn centre_displacements(system: &System, reference: &[f64]) -> Vec<nalgebra::Vector3<f64>> {
     (0..system.n_elements())
