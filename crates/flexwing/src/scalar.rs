@@ -1,6 +1,10 @@
 //! The scalar type the residual is generic over: `f64` for production, `Complex64` for
 //! complex-step derivative checks (theory.md §3.7: "a residual that is generic over the scalar type").
 
+mod dual;
+
+pub use dual::Dual;
+
 use nalgebra::{ComplexField, Matrix3, Vector3};
 use num_complex::Complex64;
 

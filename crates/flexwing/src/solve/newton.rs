@@ -119,6 +119,24 @@ impl<T: ComplexField> Factorization<T> {
     }
 }
 
+impl<T: ComplexField> Factorization<T> {
+    /// Solve Aᵀ X = B in place (the transpose, not the conjugate transpose; B: n x k): the
+    /// adjoint solves of sensitivities.
+    pub fn solve_transpose_in_place(&self, rhs: faer::MatMut<'_, T>) {
+        let par = Par::Seq;
+        let mut mem = MemBuffer::new(
+            self.symbolic
+                .solve_transpose_in_place_scratch::<T>(rhs.ncols(), par),
+        );
+        lu::LuRef::new_unchecked(&self.symbolic, &self.numeric).solve_transpose_in_place_with_conj(
+            faer::Conj::No,
+            rhs,
+            par,
+            MemStack::new(&mut mem),
+        );
+    }
+}
+
 impl SparseStructure {
     /// Analyse a pattern.
     pub fn new(n: usize, pattern: &[(usize, usize)]) -> Result<Self, SolveError> {

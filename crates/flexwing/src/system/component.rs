@@ -19,7 +19,7 @@ use nalgebra::Vector3;
 use num_complex::Complex64;
 
 use crate::error::ModelError;
-use crate::scalar::Scalar;
+use crate::scalar::{Dual, Scalar};
 use crate::system::inputs::Inputs;
 use crate::system::layout::LayoutBuilder;
 
@@ -240,6 +240,13 @@ pub(crate) trait DynComponent: std::fmt::Debug + Send + Sync {
         inputs: &Inputs,
         r: &mut Rows<'_, Complex64>,
     );
+    fn residual_dual(
+        &self,
+        x: &StateView<'_, Dual>,
+        xdot: &StateView<'_, Dual>,
+        inputs: &Inputs,
+        r: &mut Rows<'_, Dual>,
+    );
     fn jacobians(
         &self,
         x: &StateView<'_, f64>,
@@ -275,6 +282,15 @@ impl<C: Component> DynComponent for C {
         xdot: &StateView<'_, Complex64>,
         inputs: &Inputs,
         r: &mut Rows<'_, Complex64>,
+    ) {
+        Component::residual(self, x, xdot, inputs, r)
+    }
+    fn residual_dual(
+        &self,
+        x: &StateView<'_, Dual>,
+        xdot: &StateView<'_, Dual>,
+        inputs: &Inputs,
+        r: &mut Rows<'_, Dual>,
     ) {
         Component::residual(self, x, xdot, inputs, r)
     }

@@ -22,6 +22,8 @@ use std::sync::Arc;
 use nalgebra::{Matrix3, Vector3};
 use num_complex::Complex64;
 
+use crate::scalar::Dual;
+
 use crate::aero::airloads::AeroConstants;
 use crate::aero::peters::MAX_INFLOW_STATES;
 use crate::aero::PetersAirloads;
@@ -1007,6 +1009,12 @@ impl System {
         r: &mut [Complex64],
     ) {
         self.assemble_residual(x, xdot, r, |c, x, xd, r| c.residual_c64(x, xd, inputs, r))
+    }
+
+    /// Scaled residual at dual-complex arguments ([`crate::scalar::Dual`]), for exact second
+    /// derivatives: the complex step of the forward derivative.
+    pub fn residual_dual(&self, x: &[Dual], xdot: &[Dual], inputs: &Inputs, r: &mut [Dual]) {
+        self.assemble_residual(x, xdot, r, |c, x, xd, r| c.residual_dual(x, xd, inputs, r))
     }
 
     /// Values of A = dR/dx and B = dR/dxdot (scaled), in the order of the patterns.
