@@ -8,7 +8,14 @@ use flexwing::report::StabilityReport;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
-use crate::commands::{emit, load_with, out_dir};
+use flexwing::deck;
+use flexwing::flutter_point::{
+    self, BoundaryPoint, BoundarySensitivity, BoundarySolver, PointParams,
+};
+use flexwing::static_solve::SteadyParams;
+use flexwing::system::{System, SystemOptions};
+
+use crate::commands::{emit, load_with, out_dir, BUILTIN_WING};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::FlutterArgs;
@@ -64,6 +71,11 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     };
     let r = run_sweep(&l.model, &options, &params, args.deck.json)?;
     let dir = out_dir(&args.deck.out, "flutter")?;
+    let direct = if args.direct || !args.sensitivities.is_empty() {
+        Some(direct_points(args, &l, &options, &r)?)
+    } else {
+        None
+    };
     write_vg(
         &dir,
         "vg",
@@ -82,12 +94,16 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     for w in &r.warnings {
         eprintln!("warning: {w}");
     }
+    if let Some(d) = &direct {
+        write_direct_csv(&dir, &r, d)?;
+    }
     crate::table::commit_outputs()?;
     if args.deck.json {
-        emit(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(&result_json(&r, &dir))?
-        ))?;
+        let mut v = result_json(&r, &dir);
+        if let Some(d) = &direct {
+            v["direct"] = direct_json(&r, d);
+        }
+        emit(&format!("{}\n", serde_json::to_string_pretty(&v)?))?;
     } else {
         let mut text = format!(
             "{} ({}), {} analysis\n",
@@ -108,6 +124,9 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
             ));
         }
         text.push_str(&crossing_table(&r));
+        if let Some(d) = &direct {
+            text.push_str(&direct_table(&r, d));
+        }
         if let Some(a) = r.range_advice() {
             text.push_str(&format!("{a}\n"));
         }
@@ -116,6 +135,254 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     }
     if let Some(why) = r.unresolved() {
         bail!("the stability answer is unknown: {why}");
+    }
+    Ok(())
+}
+
+/// A crossing solved directly, with its sensitivities (if asked).
+pub struct DirectPoint {
+    pub point: Result<BoundaryPoint, String>,
+    /// (parameter path, its value, derivatives or why not).
+    pub sensitivities: Vec<(String, f64, Result<BoundarySensitivity, String>)>,
+}
+
+/// Relative step of the parameter neighbours of the adjoint (central differences of exact
+/// residuals; 1e-6 keeps truncation and rounding both below 1e-9 relative on the wing).
+const PARAMETER_STEP: f64 = 1e-6;
+
+/// Solve each crossing of the sweep directly, and its sensitivities to `--sensitivities`.
+fn direct_points(
+    args: &FlutterArgs,
+    l: &crate::commands::Loaded,
+    options: &SystemOptions,
+    r: &StabilityResult,
+) -> Result<Vec<DirectPoint>> {
+    let system = System::with_options(&l.model, options)?;
+    let point_params = PointParams {
+        linear: args.linear,
+        steady: SteadyParams {
+            check_stability: false,
+            ..l.deck.steady_params()
+        },
+        ..Default::default()
+    };
+    let points = flutter_point::solve_crossings(&system, point_params, r)?;
+    let solver = BoundarySolver::new(&system, point_params)?;
+    // The deck text, for the parameters' values and their neighbours.
+    let (text, name) = match &args.deck.deck {
+        Some(p) => (
+            std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?,
+            p.display().to_string(),
+        ),
+        None => (BUILTIN_WING.0.to_string(), BUILTIN_WING.1.to_string()),
+    };
+    let system_at = |path: &str, value: f64| -> Result<System> {
+        let mut o = args.deck.overrides.clone();
+        o.push(format!("{path}={value:e}"));
+        let mut deck = deck::read_str(&text, &name, &o)?;
+        if let Some(a) = args.alpha {
+            deck.set_root_aoa_deg(a);
+        }
+        Ok(System::with_options(&deck.to_model()?, options)?)
+    };
+    let mut values = Vec::new();
+    for path in &args.sensitivities {
+        values.push((
+            path.clone(),
+            deck::number_at(&text, &name, &args.deck.overrides, path)?,
+        ));
+    }
+    let mut out = Vec::new();
+    for p in points {
+        let mut sens = Vec::new();
+        if let Ok(point) = &p {
+            let adjoint = solver.adjoint(point).map_err(|e| e.to_string());
+            for (path, value) in &values {
+                let h = PARAMETER_STEP * if *value == 0.0 { 1.0 } else { value.abs() };
+                let d = adjoint.as_ref().map_err(Clone::clone).and_then(|a| {
+                    let minus = system_at(path, value - h).map_err(|e| format!("{e:#}"))?;
+                    let plus = system_at(path, value + h).map_err(|e| format!("{e:#}"))?;
+                    solver
+                        .sensitivity(a, &minus, &plus, h)
+                        .map_err(|e| e.to_string())
+                });
+                sens.push((path.clone(), *value, d));
+            }
+        }
+        out.push(DirectPoint {
+            point: p.map_err(|e| e.to_string()),
+            sensitivities: sens,
+        });
+    }
+    Ok(out)
+}
+
+fn crossing_label(c: &flutter::Crossing) -> String {
+    format!(
+        "{} {}",
+        match c.kind {
+            InstabilityKind::Flutter => "flutter",
+            InstabilityKind::Divergence => "divergence",
+        },
+        if c.onset { "onset" } else { "offset" }
+    )
+}
+
+/// Markdown tables of the direct points and their sensitivities.
+fn direct_table(r: &StabilityResult, d: &[DirectPoint]) -> String {
+    let rows: Vec<Vec<String>> = r
+        .crossings
+        .iter()
+        .zip(d)
+        .map(|(c, p)| match &p.point {
+            Ok(b) => vec![
+                crossing_label(c),
+                format!("{:.8}", b.speed),
+                format!("{:.8}", b.frequency),
+                b.iterations.to_string(),
+                format!("{:.1e}", b.eigen_residual),
+            ],
+            Err(e) => vec![
+                crossing_label(c),
+                format!("FAILED: {e}"),
+                "-".into(),
+                "-".into(),
+                "-".into(),
+            ],
+        })
+        .collect();
+    let mut text = String::from("\ndirect solve of each crossing:\n");
+    text.push_str(&table::markdown_table(
+        &[
+            "boundary",
+            "speed [m/s]",
+            "frequency [rad/s]",
+            "Newton iterations",
+            "eigen residual",
+        ],
+        &rows,
+    ));
+    let rows: Vec<Vec<String>> = r
+        .crossings
+        .iter()
+        .zip(d)
+        .flat_map(|(c, p)| {
+            let speed = p.point.as_ref().map_or(f64::NAN, |b| b.speed);
+            p.sensitivities.iter().map(move |(path, value, s)| match s {
+                Ok(s) => vec![
+                    format!("{} at {speed:.4} m/s", crossing_label(c)),
+                    format!("{path} = {value}"),
+                    format!("{:.6e}", s.speed),
+                    format!("{:.6e}", s.frequency),
+                    format!("{:.4}", s.speed * value / speed),
+                ],
+                Err(e) => vec![
+                    format!("{} at {speed:.4} m/s", crossing_label(c)),
+                    format!("{path} = {value}"),
+                    format!("FAILED: {e}"),
+                    "-".into(),
+                    "-".into(),
+                ],
+            })
+        })
+        .collect();
+    if !rows.is_empty() {
+        text.push_str("\nsensitivities (adjoint of the direct solve):\n");
+        text.push_str(&table::markdown_table(
+            &["boundary", "parameter q", "dU/dq", "dω/dq", "(q/U) dU/dq"],
+            &rows,
+        ));
+    }
+    text
+}
+
+fn direct_json(r: &StabilityResult, d: &[DirectPoint]) -> serde_json::Value {
+    json!(r
+        .crossings
+        .iter()
+        .zip(d)
+        .map(|(c, p)| {
+            let sens: Vec<serde_json::Value> = p
+                .sensitivities
+                .iter()
+                .map(|(path, value, s)| match s {
+                    Ok(s) => json!({"parameter": path, "value": value,
+                        "d_speed": s.speed, "d_frequency": s.frequency}),
+                    Err(e) => json!({"parameter": path, "value": value, "error": e}),
+                })
+                .collect();
+            match &p.point {
+                Ok(b) => json!({"boundary": crossing_label(c), "point": b, "sensitivities": sens}),
+                Err(e) => json!({"boundary": crossing_label(c), "error": e}),
+            }
+        })
+        .collect::<Vec<_>>())
+}
+
+fn write_direct_csv(dir: &Path, r: &StabilityResult, d: &[DirectPoint]) -> Result<()> {
+    let rows: Vec<Vec<f64>> = r
+        .crossings
+        .iter()
+        .zip(d)
+        .map(|(c, p)| {
+            let (u, w, it) = p
+                .point
+                .as_ref()
+                .map_or((f64::NAN, f64::NAN, f64::NAN), |b| {
+                    (b.speed, b.frequency, b.iterations as f64)
+                });
+            vec![
+                f64::from(u8::from(c.kind == InstabilityKind::Flutter)),
+                f64::from(u8::from(c.onset)),
+                c.speed,
+                u,
+                w,
+                it,
+            ]
+        })
+        .collect();
+    table::write_csv(
+        &dir.join("direct.csv"),
+        &[
+            "flutter",
+            "onset",
+            "sweep_speed_m_s",
+            "speed_m_s",
+            "frequency_rad_s",
+            "iterations",
+        ],
+        &rows,
+    )?;
+    if d.iter().any(|p| !p.sensitivities.is_empty()) {
+        let mut rows = Vec::new();
+        for (c, p) in r.crossings.iter().zip(d) {
+            let speed = p.point.as_ref().map_or(f64::NAN, |b| b.speed);
+            for (path, value, s) in &p.sensitivities {
+                let (du, dw) = s
+                    .as_ref()
+                    .map_or((f64::NAN, f64::NAN), |s| (s.speed, s.frequency));
+                rows.push(vec![
+                    crossing_label(c),
+                    table::format_f64(speed),
+                    path.clone(),
+                    table::format_f64(*value),
+                    table::format_f64(du),
+                    table::format_f64(dw),
+                ]);
+            }
+        }
+        table::write_csv_strings(
+            &dir.join("sensitivities.csv"),
+            &[
+                "boundary",
+                "speed_m_s",
+                "parameter",
+                "value",
+                "d_speed",
+                "d_frequency",
+            ],
+            &rows,
+        )?;
     }
     Ok(())
 }

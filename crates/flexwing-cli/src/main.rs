@@ -148,6 +148,16 @@ pub struct FlutterArgs {
     /// Number of structural modes to track.
     #[arg(long, default_value_t = 6)]
     pub modes: usize,
+    /// Solve each crossing the sweep found directly (Newton on the steady state, the
+    /// eigen-condition and the mode together, from the sweep's bracket): the boundary to
+    /// round-off, with its Newton iterations and an independent residual check.
+    #[arg(long)]
+    pub direct: bool,
+    /// Derivatives of every boundary speed and frequency with respect to deck parameters, by
+    /// the adjoint of the direct solve (implies --direct): override paths, comma-separated,
+    /// e.g. `wing.section.GJ,wing.section.mu,wing.aero.lift_slope,flight.density`.
+    #[arg(long, value_delimiter = ',', value_name = "PATH")]
+    pub sensitivities: Vec<String>,
 }
 
 #[derive(Args, Debug)]

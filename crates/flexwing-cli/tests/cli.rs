@@ -129,6 +129,68 @@ fn linear_flutter_json_reports_table3_boundaries() {
 }
 
 #[test]
+fn direct_flutter_points_and_sensitivities() {
+    // The linear boundaries solved directly (the sweep's brackets of 1 m/s) agree with the
+    // library's refined sweep, 32.19246637 m/s and 37.27369991 m/s (tests/flutter_point.rs
+    // checks those against a sweep refined to 1e-7 m/s and paper Table 3), and the GJ
+    // sensitivity is the adjoint value checked there against differences of flutter speeds.
+    let dir = temp_dir("direct");
+    let v = flexwing_json(
+        &[
+            "flutter",
+            "--linear",
+            "--json",
+            "--speeds",
+            "25:40:1",
+            "--modes",
+            "4",
+            "--sensitivities",
+            "wing.section.GJ,wing.section.psi",
+        ],
+        &dir,
+    );
+    let direct = v["direct"].as_array().unwrap();
+    let flutter = direct
+        .iter()
+        .find(|d| d["boundary"] == "flutter onset")
+        .unwrap();
+    let u = flutter["point"]["speed"].as_f64().unwrap();
+    assert!((u - 32.192466371).abs() < 1e-6, "{u}");
+    let div = direct
+        .iter()
+        .find(|d| d["boundary"] == "divergence onset")
+        .unwrap();
+    let u = div["point"]["speed"].as_f64().unwrap();
+    assert!((u - 37.273699909).abs() < 1e-6, "{u}");
+    let gj = &flutter["sensitivities"][0];
+    assert_eq!(gj["parameter"], "wing.section.GJ");
+    let d = gj["d_speed"].as_f64().unwrap();
+    assert!((d - 1.642648836e-3).abs() < 1e-11, "{d}");
+    // psi = 0 in the deck: a parameter the deck sets to zero gets an absolute step.
+    assert!(flutter["sensitivities"][1]["d_speed"].as_f64().is_some());
+    let csv = std::fs::read_to_string(dir.join("out/flutter/sensitivities.csv")).unwrap();
+    assert!(csv.contains("wing.section.GJ"), "{csv}");
+    // A path that is not a number is an error naming it.
+    let out = flexwing(
+        &[
+            "flutter",
+            "--linear",
+            "--speeds",
+            "25:40:1",
+            "--sensitivities",
+            "wing.section.EA",
+        ],
+        &dir,
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("wing.section.EA") && err.contains("not a number"),
+        "{err}"
+    );
+}
+
+#[test]
 fn bad_speed_range_is_a_clear_error() {
     let dir = temp_dir("speeds");
     let out = flexwing(&["flutter", "--speeds", "0:10:1"], &dir);

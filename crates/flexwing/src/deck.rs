@@ -170,6 +170,23 @@ pub fn read_str(text: &str, file_name: &str, overrides: &[String]) -> Result<Dec
     Ok(deck)
 }
 
+/// The number at an override path (`wing.section.GJ`, `flight.density`) of a deck held in
+/// memory after its overrides: the value a parameter study or a sensitivity varies.
+pub fn number_at(
+    text: &str,
+    file_name: &str,
+    overrides: &[String],
+    path: &str,
+) -> Result<f64, DeckError> {
+    let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| DeckError {
+        file: file_name.to_owned(),
+        field: String::new(),
+        message: syntax_message(text, &e),
+    })?;
+    overrides::apply(&mut root, overrides).map_err(|e| e.in_file(file_name))?;
+    overrides::number_at(&root, path).map_err(|e| e.in_file(file_name))
+}
+
 /// Read a deck file, then [`parse_str`] it with the file's path as its name.
 ///
 /// A read error is a [`DeckError`] with an empty `field`.

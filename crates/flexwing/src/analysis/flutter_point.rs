@@ -1012,3 +1012,40 @@ impl BoundaryAdjoint {
         -(direct + through_state)
     }
 }
+
+/// Solve every crossing of a sweep directly, each from its bracket (the sweep point just below
+/// it and the tracked root there); one result per crossing, in the sweep's order. The system
+/// must be the one the sweep analysed (same model and options).
+pub fn solve_crossings(
+    system: &System,
+    params: PointParams,
+    sweep: &crate::flutter::StabilityResult,
+) -> Result<Vec<Result<BoundaryPoint, SolveError>>, SolveError> {
+    let solver = BoundarySolver::new(system, params)?;
+    Ok(sweep
+        .crossings
+        .iter()
+        .map(|c| {
+            let below = sweep
+                .points
+                .iter()
+                .filter(|p| p.speed < c.speed)
+                .next_back()
+                .ok_or_else(|| {
+                    SolveError::Eigen(format!(
+                        "no sweep point below the crossing at {:.4} m/s to start from",
+                        c.speed
+                    ))
+                })?;
+            let eigenvalue = match (c.kind, c.mode) {
+                (InstabilityKind::Flutter, Some(m)) => below.eigenvalues[m],
+                (InstabilityKind::Flutter, None) => Complex64::new(0.0, c.frequency),
+                (InstabilityKind::Divergence, _) => {
+                    Complex64::new(below.real_root.unwrap_or(0.0), 0.0)
+                }
+            };
+            let guess = solver.guess_at(below.speed, eigenvalue, None)?;
+            solver.solve(c.kind, &guess)
+        })
+        .collect())
+}

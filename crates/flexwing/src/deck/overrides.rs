@@ -191,6 +191,54 @@ fn apply_one(root: &mut Table, text: &str) -> Result<(), FieldError> {
     }
 }
 
+/// The number at `path` (the override path notation, `wing.section.GJ` resolved under
+/// `members.` like an override) in a deck tree.
+pub(crate) fn number_at(root: &Table, path: &str) -> Result<f64, FieldError> {
+    let bad = |why: String| FieldError::new(path, why);
+    let mut steps = parse_path(path).map_err(|why| bad(format!("malformed path: {why}")))?;
+    if let Some(Step::Key(first)) = steps.first() {
+        let is_member = root
+            .get("members")
+            .and_then(Value::as_table)
+            .is_some_and(|m| m.contains_key(first.as_str()));
+        let top_level =
+            TOP_LEVEL_KEYS.contains(&first.as_str()) || root.contains_key(first.as_str());
+        if !top_level && is_member {
+            steps.insert(0, Step::Key("members".to_owned()));
+        }
+    }
+    let mut here = String::new();
+    let mut value: Option<&Value> = None;
+    for step in &steps {
+        let next = match (value, step) {
+            (None, Step::Key(k)) => root.get(k.as_str()),
+            (Some(Value::Table(t)), Step::Key(k)) => t.get(k.as_str()),
+            (Some(Value::Array(a)), Step::Index(i)) => a.get(*i),
+            (Some(v), _) => {
+                return Err(bad(format!(
+                    "`{here}` is {}, it has no `{}`",
+                    describe(v),
+                    extend("", step)
+                )))
+            }
+            (None, Step::Index(_)) => return Err(bad("a path must start with a key".into())),
+        };
+        here = extend(&here, step);
+        value = Some(next.ok_or_else(|| {
+            bad(format!(
+                "the deck has no `{here}` (a default value cannot be varied: set it in the deck \
+                 or with --set first)"
+            ))
+        })?);
+    }
+    match value {
+        Some(Value::Float(v)) => Ok(*v),
+        Some(Value::Integer(v)) => Ok(*v as f64),
+        Some(v) => Err(bad(format!("`{here}` is {}, not a number", describe(v)))),
+        None => Err(bad("empty path".into())),
+    }
+}
+
 /// `walked` followed by one more step, in the dotted/indexed notation.
 fn extend(walked: &str, step: &Step) -> String {
     match step {
