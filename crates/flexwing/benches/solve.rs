@@ -164,9 +164,59 @@ fn bench_aircraft(c: &mut Criterion) {
     g.finish();
 }
 
+/// Direct flutter points (issue 11): the Newton solve alone, from a guess whose steady state
+/// and eigenpair are computed outside the timing (a sweep's bracket provides them), linear
+/// (Table 3) and nonlinear (2°, gravity, the onset near 24.6 m/s); and the adjoint of a point.
+fn bench_flutter_point(c: &mut Criterion) {
+    use flexwing::flutter::InstabilityKind;
+    use flexwing::flutter_point::{BoundarySolver, PointParams};
+    use flexwing::system::SystemOptions;
+    use num_complex::Complex64;
+    let mut g = c.benchmark_group("flutter_point");
+    g.sample_size(20);
+    for n in [8usize, 64] {
+        for (name, linear, u, s, extra) in [
+            ("linear", true, 31.0, Complex64::new(-0.2, 22.6), vec![]),
+            (
+                "nonlinear_2deg_gravity",
+                false,
+                24.5,
+                Complex64::new(-0.048, 18.84),
+                vec![
+                    "flight.root_aoa_deg=2".to_string(),
+                    "gravity.enabled=true".into(),
+                ],
+            ),
+        ] {
+            let mut o = extra.clone();
+            o.push(format!("wing.elements={n}"));
+            let m = wing_deck(&o);
+            let sys = System::with_options(&m, &SystemOptions::default()).unwrap();
+            let mut p = PointParams {
+                linear,
+                ..Default::default()
+            };
+            p.steady.load_steps = 10;
+            let solver = BoundarySolver::new(&sys, p).unwrap();
+            let guess = solver.guess_at(u, s, None).unwrap();
+            g.bench_with_input(BenchmarkId::new(format!("solve_{name}"), n), &n, |b, _| {
+                b.iter(|| solver.solve(InstabilityKind::Flutter, &guess).unwrap())
+            });
+            let point = solver.solve(InstabilityKind::Flutter, &guess).unwrap();
+            g.bench_with_input(
+                BenchmarkId::new(format!("adjoint_{name}"), n),
+                &n,
+                |b, _| b.iter(|| solver.adjoint(&point).unwrap()),
+            );
+        }
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
     bench,
+    bench_flutter_point,
     bench_stability,
     bench_time_step,
     bench_aircraft

@@ -85,8 +85,8 @@ pub struct BoundaryPoint {
     pub iterations: usize,
     /// Largest relative Newton step of each iteration.
     pub step_history: Vec<f64>,
-    /// The independent check: relative residual max|(A + iωB)φ| / (max|Aφ| + ω max|Bφ|) of
-    /// the pencil assembled at the answer.
+    /// The independent check: the normwise backward error |(A + iωB)φ|∞ / ((|A|∞ + ω|B|∞)|φ|∞)
+    /// of the root, with the pencil assembled at the answer.
     pub eigen_residual: f64,
 }
 
@@ -111,8 +111,6 @@ pub struct BoundarySolver<'a> {
     params: PointParams,
     /// Pattern of A (the steady Newton matrix, rows unweighted as in the pencil).
     steady: SparseStructure,
-    /// Pattern of A + sB bordered by a dense last column and row (n + 1).
-    bordered: SparseStructure,
     /// Residual pieces in the pencil's rows.
     eval: Evaluator<'a>,
 }
@@ -139,21 +137,32 @@ impl<'a> BoundarySolver<'a> {
                 "the boundary solve needs a positive tolerance and at least one iteration".into(),
             ));
         }
-        let n = system.len();
-        let mut pattern: Vec<(usize, usize)> = system
-            .pattern_a()
-            .iter()
-            .chain(system.pattern_b())
-            .copied()
-            .collect();
-        pattern.extend((0..n).map(|i| (i, n)));
-        pattern.extend((0..n).map(|j| (n, j)));
         Ok(Self {
             system,
             params,
-            steady: SparseStructure::new(n, system.pattern_a())?,
-            bordered: SparseStructure::new(n + 1, &pattern)?,
+            steady: SparseStructure::new(system.len(), system.pattern_a())?,
             eval: Evaluator::new(system),
+        })
+    }
+
+    /// The bordered matrix of the normalisation φ_k = 1: A + sB with a last column (the
+    /// border vector, dense) and a last row with one entry, at column k. (A dense normalisation
+    /// row lᴴφ = 1 made the sparse LU fill in completely: 0.6 s per factorisation at 1600
+    /// unknowns.)
+    fn border(&self, k: usize) -> Result<Border, SolveError> {
+        let n = self.system.len();
+        let mut pattern: Vec<(usize, usize)> = self
+            .system
+            .pattern_a()
+            .iter()
+            .chain(self.system.pattern_b())
+            .copied()
+            .collect();
+        pattern.extend((0..n).map(|i| (i, n)));
+        pattern.push((n, k));
+        Ok(Border {
+            k,
+            structure: SparseStructure::new(n + 1, &pattern)?,
         })
     }
 
@@ -228,9 +237,11 @@ impl<'a> BoundarySolver<'a> {
             InstabilityKind::Flutter => phi,
             InstabilityKind::Divergence => real_part_of_phase(&phi),
         };
-        let scale = norm2(&phi);
+        // Normalise on the largest entry: φ_k = 1.
+        let k = largest_entry(&phi);
+        let scale = phi[k];
         let phi: Vec<Complex64> = phi.iter().map(|v| v / scale).collect();
-        let l = phi.clone();
+        let border = self.border(k)?;
         let mut it = Iterate {
             x,
             speed: start.speed,
@@ -239,7 +250,7 @@ impl<'a> BoundarySolver<'a> {
         };
         let mut history = Vec::new();
         for iteration in 1..=self.params.max_iterations {
-            let step = self.newton_step(kind, &it, &l)?;
+            let step = self.newton_step(kind, &it, &border)?;
             let size = step.relative_size(&it);
             history.push(size);
             it.apply(&step, self.params.linear);
@@ -292,8 +303,8 @@ impl<'a> BoundarySolver<'a> {
                 )));
             }
         }
-        let pencil = Pencil::at_steady_state(self.system, &it.x, &inputs)?;
-        let eigen_residual = pencil.relative_residual(it.omega * I, &it.phi);
+        let (av, bv) = self.pencil_values(&it.x, it.speed);
+        let eigen_residual = self.eval.backward_error(&av, &bv, it.omega * I, &it.phi);
         if eigen_residual.is_nan() || eigen_residual > EIGEN_RESIDUAL_LIMIT {
             return Err(SolveError::Eigen(format!(
                 "the {} point iteration converged in its steps, but the root iω is not an \
@@ -321,19 +332,14 @@ impl<'a> BoundarySolver<'a> {
         &self,
         kind: InstabilityKind,
         it: &Iterate,
-        l: &[Complex64],
+        border: &Border,
     ) -> Result<Step, SolveError> {
         let n = self.system.len();
         let s = it.omega * I;
         let (av, bv) = self.pencil_values(&it.x, it.speed);
         // Residuals of the eigen-condition and the normalisation.
         let f2 = self.apply(&av, &bv, s, &it.phi);
-        let f3: Complex64 = l
-            .iter()
-            .zip(&it.phi)
-            .map(|(a, b)| a.conj() * b)
-            .sum::<Complex64>()
-            - 1.0;
+        let f3 = it.phi[border.k] - 1.0;
         // Steady directions: dx = a0 + a1 dU.
         let delta = SPEED_STEP * it.speed;
         let (a0, a1) = if self.params.linear {
@@ -365,10 +371,8 @@ impl<'a> BoundarySolver<'a> {
             )
         };
         // d[(A + sB)φ]/dU at fixed x, and along the two steady directions.
-        let (avu, bvu) = self.pencil_values(&it.x, it.speed + delta);
-        let (avd, bvd) = self.pencil_values(&it.x, it.speed - delta);
-        let up = self.apply(&avu, &bvu, s, &it.phi);
-        let down = self.apply(&avd, &bvd, s, &it.phi);
+        let up = self.eval.product(&it.x, it.speed + delta, s, &it.phi);
+        let down = self.eval.product(&it.x, it.speed - delta, s, &it.phi);
         let g_u: Vec<Complex64> = up
             .iter()
             .zip(&down)
@@ -386,14 +390,14 @@ impl<'a> BoundarySolver<'a> {
             InstabilityKind::Flutter => {
                 // [A + sB, iBφ; lᴴ, 0] [y; τ] = [r; ρ], τ = dω − i dσ: dU makes Im τ = 0.
                 let bphi = self.apply_b(&bv, &it.phi);
-                let border: Vec<Complex64> = bphi.iter().map(|b| I * b).collect();
+                let column: Vec<Complex64> = bphi.iter().map(|b| I * b).collect();
                 let mut rhs = faer::Mat::<Complex64>::from_fn(n + 1, 2, |i, k| match (i < n, k) {
                     (true, 0) => r0[i],
                     (true, _) => r1[i],
                     (false, 0) => -f3,
                     (false, _) => ZERO,
                 });
-                self.bordered_solve(&av, &bv, s, &border, l, rhs.as_mut(), false)?;
+                self.bordered_solve(&av, &bv, s, &column, border, rhs.as_mut(), false)?;
                 let (t0, t1) = (rhs[(n, 0)], rhs[(n, 1)]);
                 if t1.im == 0.0 || !t1.im.is_finite() {
                     return Err(SolveError::Eigen(
@@ -412,7 +416,7 @@ impl<'a> BoundarySolver<'a> {
             }
             InstabilityKind::Divergence => {
                 // Real: [A, g; lᵀ, 0] [dφ; dU] = [r0; −f3], g = −r1 (real parts; φ is real).
-                let border: Vec<Complex64> =
+                let column: Vec<Complex64> =
                     r1.iter().map(|r| Complex64::new(-r.re, 0.0)).collect();
                 let mut rhs = faer::Mat::<Complex64>::from_fn(n + 1, 1, |i, _| {
                     if i < n {
@@ -421,7 +425,7 @@ impl<'a> BoundarySolver<'a> {
                         Complex64::new(-f3.re, 0.0)
                     }
                 });
-                self.bordered_solve(&av, &bv, ZERO, &border, l, rhs.as_mut(), false)?;
+                self.bordered_solve(&av, &bv, ZERO, &column, border, rhs.as_mut(), false)?;
                 let du = rhs[(n, 0)].re;
                 Ok(Step {
                     dx: a0.iter().zip(&a1).map(|(p, q)| p + q * du).collect(),
@@ -435,7 +439,7 @@ impl<'a> BoundarySolver<'a> {
         }
     }
 
-    /// Solve the bordered system M = [A + sB, c; lᴴ, 0] in place (Mᵀ if `transpose`).
+    /// Solve the bordered system M = [A + sB, c; e_kᵀ, 0] in place (Mᵀ if `transpose`).
     #[allow(clippy::too_many_arguments)]
     fn bordered_solve(
         &self,
@@ -443,7 +447,7 @@ impl<'a> BoundarySolver<'a> {
         bv: &[f64],
         s: Complex64,
         column: &[Complex64],
-        l: &[Complex64],
+        border: &Border,
         rhs: faer::MatMut<'_, Complex64>,
         transpose: bool,
     ) -> Result<(), SolveError> {
@@ -452,9 +456,9 @@ impl<'a> BoundarySolver<'a> {
             .map(|&v| Complex64::new(v, 0.0))
             .chain(bv.iter().map(|&v| s * v))
             .chain(column.iter().copied())
-            .chain(l.iter().map(|v| v.conj()))
+            .chain(std::iter::once(Complex64::new(1.0, 0.0)))
             .collect();
-        let lu = self.bordered.factor(&vals).map_err(|e| {
+        let lu = border.structure.factor(&vals).map_err(|e| {
             SolveError::Eigen(format!(
                 "the bordered eigen-condition matrix is singular ({e}): the root is not simple \
                  or the start is far from a boundary"
@@ -560,6 +564,50 @@ impl<'s> Evaluator<'s> {
         }
     }
 
+    /// W (A + sB) φ at (x, U) by one dual evaluation of the residual, R(x + εφ, εsφ): its ε
+    /// part, exact (no Jacobian assembled).
+    fn product(&self, x: &[f64], speed: f64, s: Complex64, phi: &[Complex64]) -> Vec<Complex64> {
+        let n = x.len();
+        let xs: Vec<Dual> = (0..n)
+            .map(|k| Dual::new(Complex64::new(x[k], 0.0), phi[k]))
+            .collect();
+        let xds: Vec<Dual> = (0..n).map(|k| Dual::new(ZERO, s * phi[k])).collect();
+        let mut r = vec![Dual::constant(ZERO); n];
+        let inputs = self.system.operating_point().at_speed(speed);
+        self.system.residual_dual(&xs, &xds, &inputs, &mut r);
+        r.iter()
+            .zip(&self.weights)
+            .map(|(v, w)| v.eps * *w)
+            .collect()
+    }
+
+    /// Normwise backward error of an eigenpair, |(A + sB)φ|∞ / ((|A|∞ + |s| |B|∞) |φ|∞)
+    /// (Tisseur 2000, for the pencil in the rows of `av`, `bv`).
+    fn backward_error(&self, av: &[f64], bv: &[f64], s: Complex64, phi: &[Complex64]) -> f64 {
+        let n = phi.len();
+        let row_sums = |vals: &[f64], pattern: &[(usize, usize)]| {
+            let mut r = vec![0.0f64; n];
+            for (v, &(i, _)) in vals.iter().zip(pattern) {
+                r[i] += v.abs();
+            }
+            r.into_iter().fold(0.0, f64::max)
+        };
+        let a = row_sums(av, self.system.pattern_a());
+        let b = row_sums(bv, self.system.pattern_b());
+        let r = self
+            .apply(av, bv, s, phi)
+            .iter()
+            .map(|c| c.norm())
+            .fold(0.0, f64::max);
+        let v = phi.iter().map(|c| c.norm()).fold(0.0, f64::max);
+        let scale = (a + s.norm() * b) * v;
+        if scale > 0.0 {
+            r / scale
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// W R(x, 0; U): the steady residual with the pencil's row weights.
     fn steady_residual(&self, x: &[f64], speed: f64) -> Vec<f64> {
         let mut r = vec![0.0; x.len()];
@@ -660,8 +708,17 @@ fn kind_name(kind: InstabilityKind) -> &'static str {
     }
 }
 
-fn norm2(v: &[Complex64]) -> f64 {
-    v.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt()
+/// Index of the entry of largest modulus.
+fn largest_entry(v: &[Complex64]) -> usize {
+    (0..v.len())
+        .max_by(|&a, &b| v[a].norm().total_cmp(&v[b].norm()))
+        .unwrap_or(0)
+}
+
+/// The bordered matrix of one normalisation (see [`BoundarySolver::border`]).
+struct Border {
+    k: usize,
+    structure: SparseStructure,
 }
 
 /// The eigenvector of a real root turned to its real form (the phase of its largest entry
@@ -796,7 +853,8 @@ impl BoundarySolver<'_> {
                 Complex64::new(1.0, 0.0)
             }
         });
-        self.bordered_solve(&av, &bv, s, &bphi, phi, rhs.as_mut(), true)?;
+        let border = self.border(largest_entry(phi))?;
+        self.bordered_solve(&av, &bv, s, &bphi, &border, rhs.as_mut(), true)?;
         let left: Vec<Complex64> = (0..n).map(|i| rhs[(i, 0)]).collect();
         self.check_left_vector(&av, &bv, s, &left)?;
         let g_z = self.second_derivative_transpose(x, u, s, phi, &left);
@@ -829,10 +887,9 @@ impl BoundarySolver<'_> {
         // The speed as the parameter: the same system at U ± δ.
         let delta = SPEED_STEP * u;
         let at = |v: f64| -> Neighbour {
-            let (av, bv) = self.pencil_values(x, v);
             Neighbour {
                 residual: self.steady_residual(x, v),
-                product: self.apply(&av, &bv, s, phi),
+                product: self.eval.product(x, v, s, phi),
                 undeformed: self.system.initial_state_at(&self.inputs(v)),
             }
         };
@@ -872,10 +929,9 @@ impl BoundarySolver<'_> {
         let s = p.frequency * I;
         let at = |sys: &System| -> Neighbour {
             let ev = Evaluator::new(sys);
-            let (av, bv) = ev.pencil_values(&p.state, p.speed);
             Neighbour {
                 residual: ev.steady_residual(&p.state, p.speed),
-                product: ev.apply(&av, &bv, s, &p.vector),
+                product: ev.product(&p.state, p.speed, s, &p.vector),
                 undeformed: sys.initial_state_at(&sys.operating_point().at_speed(p.speed)),
             }
         };
@@ -1029,8 +1085,7 @@ pub fn solve_crossings(
             let below = sweep
                 .points
                 .iter()
-                .filter(|p| p.speed < c.speed)
-                .next_back()
+                .rfind(|p| p.speed < c.speed)
                 .ok_or_else(|| {
                     SolveError::Eigen(format!(
                         "no sweep point below the crossing at {:.4} m/s to start from",
