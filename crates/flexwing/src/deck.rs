@@ -157,12 +157,7 @@ pub fn parse_str(text: &str, file_name: &str, overrides: &[String]) -> Result<De
 /// but not yet its consistency: edit it in code if needed (e.g. [`Deck::set_root_aoa_deg`]),
 /// then [`Deck::to_model`] checks everything and builds the mesh, once.
 pub fn read_str(text: &str, file_name: &str, overrides: &[String]) -> Result<Deck, DeckError> {
-    let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| DeckError {
-        file: file_name.to_owned(),
-        field: String::new(),
-        message: syntax_message(text, &e),
-    })?;
-    overrides::apply(&mut root, overrides).map_err(|e| e.in_file(file_name))?;
+    let root = overridden_tree(text, file_name, overrides)?;
     let value = toml::Value::Table(root);
     let mut deck: Deck =
         de::from_value(&value).map_err(|e| FieldError::from(e).in_file(file_name))?;
@@ -178,12 +173,7 @@ pub fn number_at(
     overrides: &[String],
     path: &str,
 ) -> Result<f64, DeckError> {
-    let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| DeckError {
-        file: file_name.to_owned(),
-        field: String::new(),
-        message: syntax_message(text, &e),
-    })?;
-    overrides::apply(&mut root, overrides).map_err(|e| e.in_file(file_name))?;
+    let root = overridden_tree(text, file_name, overrides)?;
     overrides::number_at(&root, path).map_err(|e| e.in_file(file_name))
 }
 
@@ -205,6 +195,21 @@ pub fn read_file(path: &Path, overrides: &[String]) -> Result<Deck, DeckError> {
         message: format!("cannot read the deck: {e}"),
     })?;
     read_str(&text, &name, overrides)
+}
+
+/// The TOML tree of a deck text with its overrides applied.
+fn overridden_tree(
+    text: &str,
+    file_name: &str,
+    overrides: &[String],
+) -> Result<toml::Table, DeckError> {
+    let mut root: toml::Table = text.parse().map_err(|e: toml::de::Error| DeckError {
+        file: file_name.to_owned(),
+        field: String::new(),
+        message: syntax_message(text, &e),
+    })?;
+    overrides::apply(&mut root, overrides).map_err(|e| e.in_file(file_name))?;
+    Ok(root)
 }
 
 /// `TOML syntax error at line L, column C: ...`, with 1-based line and column.

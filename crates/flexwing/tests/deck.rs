@@ -1131,3 +1131,32 @@ fn examples_in_docs_parse() {
     assert_eq!(model.distributed_loads.len(), 8);
     assert_relative_eq!(model.gravity, Vector3::new(0.0, 0.0, -9.80665));
 }
+
+#[test]
+fn number_at_reads_a_parameter_after_the_overrides_or_names_what_is_wrong() {
+    use flexwing::deck::{number_at, PATIL_WING, PATIL_WING_NAME};
+    // models/patil-wing.toml: GJ = 1.0e4, elements = 8 (an integer), overridden density.
+    let none: Vec<String> = Vec::new();
+    assert_eq!(
+        number_at(PATIL_WING, PATIL_WING_NAME, &none, "wing.section.GJ").unwrap(),
+        1.0e4
+    );
+    assert_eq!(
+        number_at(PATIL_WING, PATIL_WING_NAME, &none, "members.wing.elements").unwrap(),
+        8.0
+    );
+    let set = vec!["flight.density=0.1".to_string()];
+    assert_eq!(
+        number_at(PATIL_WING, PATIL_WING_NAME, &set, "flight.density").unwrap(),
+        0.1
+    );
+    let e = number_at(PATIL_WING, PATIL_WING_NAME, &none, "wing.section.EA").unwrap_err();
+    assert_eq!(e.field, "wing.section.EA");
+    assert!(e.message.contains("not a number"), "{}", e.message);
+    let e = number_at(PATIL_WING, PATIL_WING_NAME, &none, "wing.section.GJX").unwrap_err();
+    assert!(
+        e.message.contains("has no `members.wing.section.GJX`"),
+        "{}",
+        e.message
+    );
+}

@@ -7,7 +7,7 @@ mod common;
 use common::wing;
 
 use flexwing::eigen::{eigen_near, Pencil};
-use flexwing::flutter::{sweep, InstabilityKind, StabilityParams, StabilityResult};
+use flexwing::flutter::{sweep, Crossing, InstabilityKind, StabilityParams, StabilityResult};
 use flexwing::flutter_point::{BoundaryGuess, BoundaryPoint, BoundarySolver, PointParams};
 use flexwing::static_solve::SteadyParams;
 use flexwing::system::{System, SystemOptions};
@@ -79,6 +79,29 @@ fn assert_root_on_axis(system: &System, p: &BoundaryPoint) {
     );
 }
 
+/// The direct point equals the sweep's crossing refined to 1e-7 m/s.
+fn assert_matches(p: &BoundaryPoint, c: &Crossing) {
+    assert!(
+        (p.speed - c.speed).abs() < 1e-6,
+        "{} vs {}",
+        p.speed,
+        c.speed
+    );
+    assert!(
+        (p.frequency - c.frequency).abs() < 1e-5,
+        "{} vs {}",
+        p.frequency,
+        c.frequency
+    );
+}
+
+/// The last Newton steps shrink quadratically (step k+1 below 10 (step k)²).
+fn assert_quadratic(p: &BoundaryPoint) {
+    let h = &p.step_history;
+    let (a, b) = (h[h.len() - 3], h[h.len() - 2]);
+    assert!(b < 10.0 * a * a, "not quadratic: {h:?}");
+}
+
 #[test]
 fn linear_flutter_and_divergence_points_match_the_refined_sweep_and_table3() {
     let model = wing(&[]);
@@ -108,24 +131,8 @@ fn linear_flutter_and_divergence_points_match_the_refined_sweep_and_table3() {
         .unwrap();
     let d = solver.solve(InstabilityKind::Divergence, &g).unwrap();
     // The sweep's root finding converges to the same points (to its 1e-7 m/s).
-    assert!(
-        (f.speed - cf.speed).abs() < 1e-6,
-        "{} vs {}",
-        f.speed,
-        cf.speed
-    );
-    assert!(
-        (f.frequency - cf.frequency).abs() < 1e-5,
-        "{} vs {}",
-        f.frequency,
-        cf.frequency
-    );
-    assert!(
-        (d.speed - cd.speed).abs() < 1e-6,
-        "{} vs {}",
-        d.speed,
-        cd.speed
-    );
+    assert_matches(&f, cf);
+    assert_matches(&d, cd);
     // Paper Table 3: flutter 32.21 m/s at 22.61 rad/s, divergence 37.29 m/s (0.5 %, as the
     // sweep's own test in aeroelastic.rs).
     assert!((f.speed - 32.21).abs() / 32.21 < 0.005, "{}", f.speed);
@@ -138,9 +145,7 @@ fn linear_flutter_and_divergence_points_match_the_refined_sweep_and_table3() {
     // Newton: a handful of iterations, the last steps quadratic.
     for p in [&f, &d] {
         assert!(p.iterations <= 8, "{:?}", p.step_history);
-        let h = &p.step_history;
-        let (a, b) = (h[h.len() - 3], h[h.len() - 2]);
-        assert!(b < 10.0 * a * a, "not quadratic: {h:?}");
+        assert_quadratic(p);
         assert!(p.eigen_residual < 1e-12, "{}", p.eigen_residual);
         assert_root_on_axis(&sys, p);
     }
@@ -167,22 +172,9 @@ fn nonlinear_flutter_onset_and_offset_match_the_refined_sweep() {
                 &bracket_guess(&r, c.mode.unwrap(), c.speed),
             )
             .unwrap();
-        assert!(
-            (p.speed - c.speed).abs() < 1e-6,
-            "{} vs {}",
-            p.speed,
-            c.speed
-        );
-        assert!(
-            (p.frequency - c.frequency).abs() < 1e-5,
-            "{} vs {}",
-            p.frequency,
-            c.frequency
-        );
+        assert_matches(&p, c);
         // Quadratic convergence is the test that the second derivatives are exact.
-        let h = &p.step_history;
-        let (a, b) = (h[h.len() - 3], h[h.len() - 2]);
-        assert!(b < 10.0 * a * a, "not quadratic: {h:?}");
+        assert_quadratic(&p);
         assert_root_on_axis(&sys, &p);
     }
 }
@@ -201,7 +193,7 @@ fn exact_second_derivatives_match_differences_of_the_analytic_jacobian() {
     let s = g.eigenvalue;
     let n = x.len();
     let w: Vec<f64> = (0..n).map(|i| ((i * 7 % 13) as f64 - 6.0) / 6.0).collect();
-    let exact = solver.pencil_product_derivative_at(&x, 25.0, s, &phi, &w);
+    let exact = solver.pencil_product_derivative(&x, 25.0, s, &phi, &w);
     let product = |t: f64| -> Vec<Complex64> {
         let xt: Vec<f64> = x.iter().zip(&w).map(|(a, b)| a + t * b).collect();
         let inputs = sys.operating_point().at_speed(25.0);

@@ -502,18 +502,7 @@ impl<'a> BoundarySolver<'a> {
     /// d/dt [(A + sB)(x + t w) φ] at t = 0, exactly: the mixed second derivative of the
     /// residual along (w, 0) and (φ, sφ), as the complex step (imaginary part) of the dual
     /// (ε) part, for the real and the imaginary part of φ.
-    pub fn pencil_product_derivative_at(
-        &self,
-        x: &[f64],
-        speed: f64,
-        s: Complex64,
-        phi: &[Complex64],
-        w: &[f64],
-    ) -> Vec<Complex64> {
-        self.pencil_product_derivative(x, speed, s, phi, w)
-    }
-
-    fn pencil_product_derivative(
+    pub fn pencil_product_derivative(
         &self,
         x: &[f64],
         speed: f64,

@@ -89,17 +89,7 @@ fn apply_one(root: &mut Table, text: &str) -> Result<(), FieldError> {
         |why: String| FieldError::new(path, format!("cannot apply override `{text}`: {why}"));
 
     // Resolve `member.…` to `members.member.…`.
-    if let Some(Step::Key(first)) = steps.first() {
-        let is_member = root
-            .get("members")
-            .and_then(Value::as_table)
-            .is_some_and(|m| m.contains_key(first.as_str()));
-        let top_level =
-            TOP_LEVEL_KEYS.contains(&first.as_str()) || root.contains_key(first.as_str());
-        if !top_level && is_member {
-            steps.insert(0, Step::Key("members".to_owned()));
-        }
-    }
+    resolve_member(root, &mut steps);
 
     let mut current = root;
     let mut walked = String::new();
@@ -196,17 +186,7 @@ fn apply_one(root: &mut Table, text: &str) -> Result<(), FieldError> {
 pub(crate) fn number_at(root: &Table, path: &str) -> Result<f64, FieldError> {
     let bad = |why: String| FieldError::new(path, why);
     let mut steps = parse_path(path).map_err(|why| bad(format!("malformed path: {why}")))?;
-    if let Some(Step::Key(first)) = steps.first() {
-        let is_member = root
-            .get("members")
-            .and_then(Value::as_table)
-            .is_some_and(|m| m.contains_key(first.as_str()));
-        let top_level =
-            TOP_LEVEL_KEYS.contains(&first.as_str()) || root.contains_key(first.as_str());
-        if !top_level && is_member {
-            steps.insert(0, Step::Key("members".to_owned()));
-        }
-    }
+    resolve_member(root, &mut steps);
     let mut here = String::new();
     let mut value: Option<&Value> = None;
     for step in &steps {
@@ -236,6 +216,22 @@ pub(crate) fn number_at(root: &Table, path: &str) -> Result<f64, FieldError> {
         Some(Value::Integer(v)) => Ok(*v as f64),
         Some(v) => Err(bad(format!("`{here}` is {}, not a number", describe(v)))),
         None => Err(bad("empty path".into())),
+    }
+}
+
+/// A path whose first key is not a top-level key but names a member is resolved under
+/// `members.` (`wing.elements` means `members.wing.elements`).
+fn resolve_member(root: &Table, steps: &mut Vec<Step>) {
+    if let Some(Step::Key(first)) = steps.first() {
+        let is_member = root
+            .get("members")
+            .and_then(Value::as_table)
+            .is_some_and(|m| m.contains_key(first.as_str()));
+        let top_level =
+            TOP_LEVEL_KEYS.contains(&first.as_str()) || root.contains_key(first.as_str());
+        if !top_level && is_member {
+            steps.insert(0, Step::Key("members".to_owned()));
+        }
     }
 }
 
