@@ -2,6 +2,7 @@
 //! an output folder; status and errors go to stderr.
 
 mod aircraft_cmd;
+mod boundary_cmd;
 mod commands;
 mod flutter_cmd;
 mod lco_cmd;
@@ -40,6 +41,11 @@ enum Command {
     Modes(ModesArgs),
     /// Aeroelastic stability against flight speed: V-g-f data, flutter and divergence speeds.
     Flutter(FlutterArgs),
+    /// Flutter and divergence boundaries followed along a deck parameter (any number an
+    /// override path reaches) by pseudo-arclength continuation of the direct boundary solve:
+    /// onsets and offsets, the folds where they meet, the jumps of the lowest onset to another
+    /// mode, and the lowest onset on a grid of the parameter.
+    FlutterBoundary(BoundaryArgs),
     /// Time marching from the steady state, released along an aeroelastic mode (decay, growth, LCO).
     Simulate(SimulateArgs),
     /// Limit-cycle oscillations against flight speed by time marching: amplitude, frequency,
@@ -158,6 +164,33 @@ pub struct FlutterArgs {
     /// e.g. `wing.section.GJ,wing.section.mu,wing.aero.lift_slope,flight.density`.
     #[arg(long, value_delimiter = ',', value_name = "PATH")]
     pub sensitivities: Vec<String>,
+}
+
+#[derive(Args, Debug)]
+pub struct BoundaryArgs {
+    #[command(flatten)]
+    pub deck: DeckArgs,
+    /// The parameter: an override path to a number of the deck, e.g. `flight.root_aoa_deg`,
+    /// `wing.section.GJ`, `wing.aero.lift_slope`.
+    #[arg(long, value_name = "PATH")]
+    pub param: String,
+    /// Its range FROM:TO.
+    #[arg(long, allow_hyphen_values = true)]
+    pub range: String,
+    /// Speeds FROM:TO:STEP [m/s] of the seeding sweeps; FROM and TO are also the speed window
+    /// of the curves.
+    #[arg(long, default_value = "5:40:0.5")]
+    pub speeds: String,
+    /// Linearise about the undeformed state (the paper's linear analysis).
+    #[arg(long)]
+    pub linear: bool,
+    /// Number of structural modes the seeding sweeps track.
+    #[arg(long, default_value_t = 5)]
+    pub modes: usize,
+    /// Number of equally spaced parameter values (ends included) where every boundary is
+    /// solved on the curves and the lowest onset reported.
+    #[arg(long, default_value_t = 21)]
+    pub samples: usize,
 }
 
 #[derive(Args, Debug)]
@@ -376,6 +409,7 @@ fn output_folder(cli: &Command) -> (PathBuf, &'static str) {
         Command::Static(a) => (&a.deck.out, "static"),
         Command::Modes(a) => (&a.deck.out, "modes"),
         Command::Flutter(a) => (&a.deck.out, "flutter"),
+        Command::FlutterBoundary(a) => (&a.deck.out, "flutter-boundary"),
         Command::Simulate(a) => (&a.deck.out, "simulate"),
         Command::Lco(a) => (&a.deck.out, "lco"),
         Command::Pitch(a) => (&a.deck.out, "pitch"),
@@ -405,6 +439,7 @@ fn check_arguments(cli: &Command) -> anyhow::Result<()> {
         Command::Static(a) => Some((&a.deck, commands::Work::Static)),
         Command::Modes(a) => Some((&a.deck, commands::Work::Eigen)),
         Command::Flutter(a) => Some((&a.deck, commands::Work::Eigen)),
+        Command::FlutterBoundary(a) => Some((&a.deck, commands::Work::Eigen)),
         Command::Simulate(a) => Some((&a.deck, commands::Work::Simulate { steps: a.steps })),
         Command::Lco(a) => Some((&a.deck, commands::Work::Simulate { steps: 0 })),
         Command::Pitch(a) => Some((&a.deck, commands::Work::Static)),
@@ -430,6 +465,7 @@ fn check_arguments(cli: &Command) -> anyhow::Result<()> {
             lco_cmd::check_arguments(a)?;
         }
         Command::Pitch(a) => pitch_cmd::check_arguments(a)?,
+        Command::FlutterBoundary(a) => boundary_cmd::check_arguments(a)?,
         Command::Modes(a) => commands::check_mode_count("--count", a.count)?,
         Command::Trim(a) => {
             if let Some(s) = &a.speeds {
@@ -459,6 +495,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Trim(a) => aircraft_cmd::run_trim(&a),
         Command::FlightModes(a) => aircraft_cmd::run_flight_modes(&a),
         Command::Flutter(a) => flutter_cmd::run(&a),
+        Command::FlutterBoundary(a) => boundary_cmd::run(&a),
         Command::Simulate(a) => simulate_cmd::run(&a),
         Command::Lco(a) => lco_cmd::run(&a),
         Command::Pitch(a) => pitch_cmd::run(&a),

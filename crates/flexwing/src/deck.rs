@@ -177,6 +177,33 @@ pub fn number_at(
     overrides::number_at(&root, path).map_err(|e| e.in_file(file_name))
 }
 
+/// The models of a deck held in memory as one of its numbers varies: `family(q)` is the deck
+/// after its overrides with `path = q` (the parameter of a boundary curve,
+/// [`crate::flutter_boundary`]). The path is checked once here; a value the deck refuses is a
+/// [`crate::error::SolveError::BadInput`] naming the file and the field.
+pub fn parameter_family(
+    text: &str,
+    file_name: &str,
+    overrides: &[String],
+    path: &str,
+) -> Result<impl Fn(f64) -> Result<Model, crate::error::SolveError>, DeckError> {
+    number_at(text, file_name, overrides, path)?;
+    let (text, file_name, overrides, path) = (
+        text.to_owned(),
+        file_name.to_owned(),
+        overrides.to_vec(),
+        path.to_owned(),
+    );
+    Ok(move |q: f64| {
+        let mut o = overrides.clone();
+        // {:e} writes every digit of q (and a form TOML reads for any magnitude).
+        o.push(format!("{path}={q:e}"));
+        read_str(&text, &file_name, &o)
+            .and_then(|d| d.to_model())
+            .map_err(|e| crate::error::SolveError::BadInput(e.to_string()))
+    })
+}
+
 /// Read a deck file, then [`parse_str`] it with the file's path as its name.
 ///
 /// A read error is a [`DeckError`] with an empty `field`.

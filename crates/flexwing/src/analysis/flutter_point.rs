@@ -117,11 +117,11 @@ pub struct BoundarySolver<'a> {
 
 /// The Newton iterate.
 #[derive(Debug, Clone)]
-struct Iterate {
-    x: Vec<f64>,
-    speed: f64,
-    omega: f64,
-    phi: Vec<Complex64>,
+pub(crate) struct Iterate {
+    pub(crate) x: Vec<f64>,
+    pub(crate) speed: f64,
+    pub(crate) omega: f64,
+    pub(crate) phi: Vec<Complex64>,
 }
 
 impl<'a> BoundarySolver<'a> {
@@ -145,11 +145,80 @@ impl<'a> BoundarySolver<'a> {
         })
     }
 
+    /// A solver of `system` with the sparsity analysis of its steady Jacobian already done
+    /// (`steady`, from [`BoundarySolver::steady_structure`] of a system with the same
+    /// patterns: the caller checks that).
+    pub(crate) fn with_structure(
+        system: &'a System,
+        params: PointParams,
+        steady: SparseStructure,
+    ) -> Result<Self, SolveError> {
+        if !system.has_aerodynamics() {
+            return Err(SolveError::BadInput(
+                "a flutter or divergence point needs a model with lifting members".into(),
+            ));
+        }
+        Ok(Self {
+            system,
+            params,
+            steady,
+            eval: Evaluator::new(system),
+        })
+    }
+
+    /// The sparsity analysis of the steady Jacobian.
+    pub(crate) fn steady_structure(&self) -> &SparseStructure {
+        &self.steady
+    }
+
+    /// The parameter row of a Newton step at `it` from the systems at q ∓ h.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn parameter_row(
+        &self,
+        it: &Iterate,
+        minus: &System,
+        plus: &System,
+        h: f64,
+        c_speed: f64,
+        c_param: f64,
+        rhs: f64,
+    ) -> ParameterRow {
+        let s = it.omega * I;
+        let (em, ep) = (Evaluator::new(minus), Evaluator::new(plus));
+        let d = |a: &[f64], b: &[f64]| -> Vec<f64> {
+            a.iter().zip(b).map(|(a, b)| (b - a) / (2.0 * h)).collect()
+        };
+        let (pm, pp) = (
+            em.product(&it.x, it.speed, s, &it.phi),
+            ep.product(&it.x, it.speed, s, &it.phi),
+        );
+        let at = |sys: &System| sys.initial_state_at(&sys.operating_point().at_speed(it.speed));
+        ParameterRow {
+            residual: if self.params.linear {
+                vec![0.0; it.x.len()]
+            } else {
+                d(
+                    &em.steady_residual(&it.x, it.speed),
+                    &ep.steady_residual(&it.x, it.speed),
+                )
+            },
+            product: pm
+                .iter()
+                .zip(&pp)
+                .map(|(a, b)| (b - a) / (2.0 * h))
+                .collect(),
+            undeformed: d(&at(minus), &at(plus)),
+            c_speed,
+            c_param,
+            rhs,
+        }
+    }
+
     /// The bordered matrix of the normalisation φ_k = 1: A + sB with a last column (the
     /// border vector, dense) and a last row with one entry, at column k. (A dense normalisation
     /// row lᴴφ = 1 made the sparse LU fill in completely: 0.6 s per factorisation at 1600
     /// unknowns.)
-    fn border(&self, k: usize) -> Result<Border, SolveError> {
+    pub(crate) fn border(&self, k: usize) -> Result<Border, SolveError> {
         let n = self.system.len();
         let mut pattern: Vec<(usize, usize)> = self
             .system
@@ -250,7 +319,7 @@ impl<'a> BoundarySolver<'a> {
         };
         let mut history = Vec::new();
         for iteration in 1..=self.params.max_iterations {
-            let step = self.newton_step(kind, &it, &border)?;
+            let step = self.newton_step(kind, &it, &border, None)?;
             let size = step.relative_size(&it);
             history.push(size);
             it.apply(&step, self.params.linear);
@@ -281,7 +350,7 @@ impl<'a> BoundarySolver<'a> {
     }
 
     /// Check the converged iterate independently and package it.
-    fn finish(
+    pub(crate) fn finish(
         &self,
         kind: InstabilityKind,
         it: Iterate,
@@ -327,12 +396,15 @@ impl<'a> BoundarySolver<'a> {
         })
     }
 
-    /// The exact Newton step of the boundary system at `it` (module documentation).
-    fn newton_step(
+    /// The exact Newton step of the boundary system at `it` (module documentation); with a
+    /// [`ParameterRow`], the parameter is one more unknown and the row closes the system (the
+    /// step of a pseudo-arclength corrector, [`crate::flutter_boundary`]).
+    pub(crate) fn newton_step(
         &self,
         kind: InstabilityKind,
         it: &Iterate,
         border: &Border,
+        parameter: Option<&ParameterRow>,
     ) -> Result<Step, SolveError> {
         let n = self.system.len();
         let s = it.omega * I;
@@ -340,9 +412,9 @@ impl<'a> BoundarySolver<'a> {
         // Residuals of the eigen-condition and the normalisation.
         let f2 = self.apply(&av, &bv, s, &it.phi);
         let f3 = it.phi[border.k] - 1.0;
-        // Steady directions: dx = a0 + a1 dU.
+        // Steady directions: dx = a0 + a1 dU (+ a2 dq).
         let delta = SPEED_STEP * it.speed;
-        let (a0, a1) = if self.params.linear {
+        let (a0, a1, a2) = if self.params.linear {
             let up = self.system.initial_state_at(&self.inputs(it.speed + delta));
             let down = self.system.initial_state_at(&self.inputs(it.speed - delta));
             let a1: Vec<f64> = up
@@ -350,14 +422,16 @@ impl<'a> BoundarySolver<'a> {
                 .zip(&down)
                 .map(|(u, d)| (u - d) / (2.0 * delta))
                 .collect();
-            (vec![0.0; n], a1)
+            (vec![0.0; n], a1, parameter.map(|p| p.undeformed.clone()))
         } else {
             let f1 = self.steady_residual(&it.x, it.speed);
             let up = self.steady_residual(&it.x, it.speed + delta);
             let down = self.steady_residual(&it.x, it.speed - delta);
-            let mut rhs = faer::Mat::<f64>::from_fn(n, 2, |i, k| match k {
+            let columns = if parameter.is_some() { 3 } else { 2 };
+            let mut rhs = faer::Mat::<f64>::from_fn(n, columns, |i, k| match k {
                 0 => -f1[i],
-                _ => -(up[i] - down[i]) / (2.0 * delta),
+                1 => -(up[i] - down[i]) / (2.0 * delta),
+                _ => parameter.map_or(0.0, |p| -p.residual[i]),
             });
             let lu = self.steady.factor(&av).map_err(|e| {
                 SolveError::Eigen(format!(
@@ -365,12 +439,10 @@ impl<'a> BoundarySolver<'a> {
                 ))
             })?;
             lu.solve_in_place(rhs.as_mut());
-            (
-                (0..n).map(|i| rhs[(i, 0)]).collect(),
-                (0..n).map(|i| rhs[(i, 1)]).collect(),
-            )
+            let column = |k: usize| -> Vec<f64> { (0..n).map(|i| rhs[(i, k)]).collect() };
+            (column(0), column(1), parameter.map(|_| column(2)))
         };
-        // d[(A + sB)φ]/dU at fixed x, and along the two steady directions.
+        // d[(A + sB)φ]/dU at fixed x, and along the steady directions.
         let up = self.eval.product(&it.x, it.speed + delta, s, &it.phi);
         let down = self.eval.product(&it.x, it.speed - delta, s, &it.phi);
         let g_u: Vec<Complex64> = up
@@ -386,53 +458,131 @@ impl<'a> BoundarySolver<'a> {
         let g1 = self.pencil_product_derivative(&it.x, it.speed, s, &it.phi, &a1);
         let r0: Vec<Complex64> = f2.iter().zip(&g0).map(|(f, g)| -f - g).collect();
         let r1: Vec<Complex64> = g1.iter().zip(&g_u).map(|(g, u)| -(g + u)).collect();
+        let r2: Option<Vec<Complex64>> = a2.as_ref().zip(parameter).map(|(a2, p)| {
+            let g2 = self.pencil_product_derivative(&it.x, it.speed, s, &it.phi, a2);
+            g2.iter().zip(&p.product).map(|(g, d)| -(g + d)).collect()
+        });
+        let combine = |a: &[f64], b: &[f64], c: Option<&Vec<f64>>, du: f64, dq: f64| -> Vec<f64> {
+            (0..n)
+                .map(|i| a[i] + b[i] * du + c.map_or(0.0, |c| c[i] * dq))
+                .collect()
+        };
         match kind {
             InstabilityKind::Flutter => {
-                // [A + sB, iBφ; lᴴ, 0] [y; τ] = [r; ρ], τ = dω − i dσ: dU makes Im τ = 0.
+                // [A + sB, iBφ; lᴴ, 0] [y; τ] = [r; ρ], τ = dω − i dσ: dU makes Im τ = 0
+                // (and the parameter row fixes dq).
                 let bphi = self.apply_b(&bv, &it.phi);
                 let column: Vec<Complex64> = bphi.iter().map(|b| I * b).collect();
-                let mut rhs = faer::Mat::<Complex64>::from_fn(n + 1, 2, |i, k| match (i < n, k) {
-                    (true, 0) => r0[i],
-                    (true, _) => r1[i],
-                    (false, 0) => -f3,
-                    (false, _) => ZERO,
-                });
+                let columns = if r2.is_some() { 3 } else { 2 };
+                let mut rhs =
+                    faer::Mat::<Complex64>::from_fn(n + 1, columns, |i, k| match (i < n, k) {
+                        (true, 0) => r0[i],
+                        (true, 1) => r1[i],
+                        (true, _) => r2.as_ref().map_or(ZERO, |r| r[i]),
+                        (false, 0) => -f3,
+                        (false, _) => ZERO,
+                    });
                 self.bordered_solve(&av, &bv, s, &column, border, rhs.as_mut(), false)?;
                 let (t0, t1) = (rhs[(n, 0)], rhs[(n, 1)]);
-                if t1.im == 0.0 || !t1.im.is_finite() {
-                    return Err(SolveError::Eigen(
-                        "the root does not move off the imaginary axis with the speed \
-                         (transversality fails): no flutter point here"
-                            .into(),
-                    ));
-                }
-                let du = -t0.im / t1.im;
+                let (du, dq) = match parameter {
+                    None => {
+                        if t1.im == 0.0 || !t1.im.is_finite() {
+                            return Err(SolveError::Eigen(
+                                "the root does not move off the imaginary axis with the speed \
+                                 (transversality fails): no flutter point here"
+                                    .into(),
+                            ));
+                        }
+                        (-t0.im / t1.im, 0.0)
+                    }
+                    Some(p) => {
+                        // [Im t1, Im t2; c_U, c_q] [dU; dq] = [−Im t0; rhs].
+                        let t2 = rhs[(n, 2)];
+                        let det = t1.im * p.c_param - t2.im * p.c_speed;
+                        let scale = (t1.im * p.c_param).abs() + (t2.im * p.c_speed).abs();
+                        if det.is_nan() || det.abs() <= 1e-14 * scale {
+                            return Err(SolveError::Eigen(
+                                "the flutter boundary system with the parameter row is singular \
+                                 (the row is tangent to the boundary curve)"
+                                    .into(),
+                            ));
+                        }
+                        (
+                            (-t0.im * p.c_param - t2.im * p.rhs) / det,
+                            (t1.im * p.rhs + t0.im * p.c_speed) / det,
+                        )
+                    }
+                };
+                let t2 = if parameter.is_some() {
+                    rhs[(n, 2)]
+                } else {
+                    ZERO
+                };
                 Ok(Step {
-                    dx: a0.iter().zip(&a1).map(|(p, q)| p + q * du).collect(),
+                    dx: combine(&a0, &a1, a2.as_ref(), du, dq),
                     du,
-                    domega: (t0 + t1 * du).re,
-                    dphi: (0..n).map(|i| rhs[(i, 0)] + rhs[(i, 1)] * du).collect(),
+                    dq,
+                    domega: (t0 + t1 * du + t2 * dq).re,
+                    dphi: (0..n)
+                        .map(|i| {
+                            rhs[(i, 0)]
+                                + rhs[(i, 1)] * du
+                                + if parameter.is_some() {
+                                    rhs[(i, 2)] * dq
+                                } else {
+                                    ZERO
+                                }
+                        })
+                        .collect(),
                 })
             }
             InstabilityKind::Divergence => {
-                // Real: [A, g; lᵀ, 0] [dφ; dU] = [r0; −f3], g = −r1 (real parts; φ is real).
+                // Real: [A, g; lᵀ, 0] [dφ; dU] = [r0; −f3] (+ [r2; 0] dq), g = −r1 (real
+                // parts; φ is real).
                 let column: Vec<Complex64> =
                     r1.iter().map(|r| Complex64::new(-r.re, 0.0)).collect();
-                let mut rhs = faer::Mat::<Complex64>::from_fn(n + 1, 1, |i, _| {
-                    if i < n {
-                        Complex64::new(r0[i].re, 0.0)
-                    } else {
-                        Complex64::new(-f3.re, 0.0)
-                    }
-                });
+                let columns = if r2.is_some() { 2 } else { 1 };
+                let mut rhs =
+                    faer::Mat::<Complex64>::from_fn(n + 1, columns, |i, k| match (i < n, k) {
+                        (true, 0) => Complex64::new(r0[i].re, 0.0),
+                        (true, _) => Complex64::new(r2.as_ref().map_or(0.0, |r| r[i].re), 0.0),
+                        (false, 0) => Complex64::new(-f3.re, 0.0),
+                        (false, _) => ZERO,
+                    });
                 self.bordered_solve(&av, &bv, ZERO, &column, border, rhs.as_mut(), false)?;
-                let du = rhs[(n, 0)].re;
+                let dq = match parameter {
+                    None => 0.0,
+                    Some(p) => {
+                        // dU = dU0 + dU2 dq; c_U dU + c_q dq = rhs.
+                        let (du0, du2) = (rhs[(n, 0)].re, rhs[(n, 1)].re);
+                        let den = p.c_speed * du2 + p.c_param;
+                        if den.is_nan()
+                            || den.abs() <= 1e-14 * (p.c_speed * du2).abs().max(p.c_param.abs())
+                        {
+                            return Err(SolveError::Eigen(
+                                "the divergence boundary system with the parameter row is \
+                                 singular (the row is tangent to the boundary curve)"
+                                    .into(),
+                            ));
+                        }
+                        (p.rhs - p.c_speed * du0) / den
+                    }
+                };
+                let second = |i: usize| -> f64 {
+                    if parameter.is_some() {
+                        rhs[(i, 1)].re * dq
+                    } else {
+                        0.0
+                    }
+                };
+                let du = rhs[(n, 0)].re + second(n);
                 Ok(Step {
-                    dx: a0.iter().zip(&a1).map(|(p, q)| p + q * du).collect(),
+                    dx: combine(&a0, &a1, a2.as_ref(), du, dq),
                     du,
+                    dq,
                     domega: 0.0,
                     dphi: (0..n)
-                        .map(|i| Complex64::new(rhs[(i, 0)].re, 0.0))
+                        .map(|i| Complex64::new(rhs[(i, 0)].re + second(i), 0.0))
                         .collect(),
                 })
             }
@@ -651,16 +801,35 @@ const SPEED_STEP: f64 = 1e-4;
 const EIGEN_RESIDUAL_LIMIT: f64 = 1e-8;
 
 /// A Newton step of the boundary system.
-struct Step {
-    dx: Vec<f64>,
-    du: f64,
-    domega: f64,
-    dphi: Vec<Complex64>,
+pub(crate) struct Step {
+    pub(crate) dx: Vec<f64>,
+    pub(crate) du: f64,
+    /// The parameter's change (0 unless it is an unknown).
+    pub(crate) dq: f64,
+    pub(crate) domega: f64,
+    pub(crate) dphi: Vec<Complex64>,
+}
+
+/// The parameter q of a boundary curve as an unknown of the Newton step: the derivatives of
+/// the residual pieces with respect to q at the iterate (central differences of the systems
+/// at q ± h), and the row that closes the system, `c_U dU + c_q dq = rhs` (a pseudo-arclength
+/// row, or a fixed speed or parameter).
+#[derive(Debug, Clone)]
+pub(crate) struct ParameterRow {
+    /// W ∂R(x, 0)/∂q.
+    pub(crate) residual: Vec<f64>,
+    /// W ∂[(A + sB)φ]/∂q at fixed (x, U, s, φ).
+    pub(crate) product: Vec<Complex64>,
+    /// ∂x₀/∂q, the undeformed state's derivative (the base of a linear analysis).
+    pub(crate) undeformed: Vec<f64>,
+    pub(crate) c_speed: f64,
+    pub(crate) c_param: f64,
+    pub(crate) rhs: f64,
 }
 
 impl Step {
     /// The largest relative change it makes.
-    fn relative_size(&self, it: &Iterate) -> f64 {
+    pub(crate) fn relative_size(&self, it: &Iterate) -> f64 {
         let xs = it.x.iter().fold(1.0f64, |m, v| m.max(v.abs()));
         let ps = it.phi.iter().fold(0.0f64, |m, v| m.max(v.norm()));
         let dx = self.dx.iter().fold(0.0f64, |m, v| m.max(v.abs())) / xs;
@@ -677,7 +846,7 @@ impl Step {
 }
 
 impl Iterate {
-    fn apply(&mut self, step: &Step, linear: bool) {
+    pub(crate) fn apply(&mut self, step: &Step, linear: bool) {
         if !linear {
             self.x.iter_mut().zip(&step.dx).for_each(|(x, d)| *x += d);
         }
@@ -690,7 +859,7 @@ impl Iterate {
     }
 }
 
-fn kind_name(kind: InstabilityKind) -> &'static str {
+pub(crate) fn kind_name(kind: InstabilityKind) -> &'static str {
     match kind {
         InstabilityKind::Flutter => "flutter",
         InstabilityKind::Divergence => "divergence",
@@ -698,21 +867,21 @@ fn kind_name(kind: InstabilityKind) -> &'static str {
 }
 
 /// Index of the entry of largest modulus.
-fn largest_entry(v: &[Complex64]) -> usize {
+pub(crate) fn largest_entry(v: &[Complex64]) -> usize {
     (0..v.len())
         .max_by(|&a, &b| v[a].norm().total_cmp(&v[b].norm()))
         .unwrap_or(0)
 }
 
 /// The bordered matrix of one normalisation (see [`BoundarySolver::border`]).
-struct Border {
-    k: usize,
+pub(crate) struct Border {
+    pub(crate) k: usize,
     structure: SparseStructure,
 }
 
 /// The eigenvector of a real root turned to its real form (the phase of its largest entry
 /// removed), then its real part.
-fn real_part_of_phase(v: &[Complex64]) -> Vec<Complex64> {
+pub(crate) fn real_part_of_phase(v: &[Complex64]) -> Vec<Complex64> {
     let big = v
         .iter()
         .copied()
@@ -1059,8 +1228,11 @@ impl BoundaryAdjoint {
 }
 
 /// Solve every crossing of a sweep directly, each from its bracket (the sweep point just below
-/// it and the tracked root there); one result per crossing, in the sweep's order. The system
-/// must be the one the sweep analysed (same model and options).
+/// it and the tracked root there, then the point just above it); one result per crossing, in
+/// the sweep's order. A solve that lands outside the bracket found another boundary (e.g. the
+/// onset of a narrow flutter range when the offset was asked for) and is not that crossing's
+/// answer: it is tried again from the other end of the bracket, then refused. The system must
+/// be the one the sweep analysed (same model and options).
 pub fn solve_crossings(
     system: &System,
     params: PointParams,
@@ -1081,15 +1253,48 @@ pub fn solve_crossings(
                         c.speed
                     ))
                 })?;
-            let eigenvalue = match (c.kind, c.mode) {
-                (InstabilityKind::Flutter, Some(m)) => below.eigenvalues[m],
+            let above = sweep.points.iter().find(|p| p.speed > c.speed);
+            let root = |p: &crate::flutter::SpeedPoint| match (c.kind, c.mode) {
+                (InstabilityKind::Flutter, Some(m)) => p.eigenvalues[m],
                 (InstabilityKind::Flutter, None) => Complex64::new(0.0, c.frequency),
-                (InstabilityKind::Divergence, _) => {
-                    Complex64::new(below.real_root.unwrap_or(0.0), 0.0)
-                }
+                (InstabilityKind::Divergence, _) => Complex64::new(p.real_root.unwrap_or(0.0), 0.0),
             };
-            let guess = solver.guess_at(below.speed, eigenvalue, None)?;
-            solver.solve(c.kind, &guess)
+            let (low, high) = (below.speed, above.map_or(f64::INFINITY, |p| p.speed));
+            // The refined crossing may sit a rounding step outside the grid bracket.
+            let slack = 1e-6 * high.min(2.0 * low);
+            let inside = |p: &BoundaryPoint| p.speed >= low - slack && p.speed <= high + slack;
+            let guess = solver.guess_at(below.speed, root(below), None)?;
+            let first = solver.solve(c.kind, &guess);
+            match (&first, above) {
+                (Ok(p), _) if inside(p) => return first,
+                (_, None) => return first.and_then(|p| Err(outside(c, &p, low, high))),
+                _ => {}
+            }
+            let above = above.expect("matched above");
+            let second = solver
+                .guess_at(above.speed, root(above), None)
+                .and_then(|g| solver.solve(c.kind, &g));
+            match second {
+                Ok(p) if inside(&p) => Ok(p),
+                Ok(p) => Err(outside(c, &p, low, high)),
+                Err(e) => match first {
+                    Ok(p) => Err(outside(c, &p, low, high)),
+                    Err(_) => Err(e),
+                },
+            }
         })
         .collect())
+}
+
+/// The error of a direct solve that converged to a boundary outside its crossing's bracket.
+fn outside(c: &crate::flutter::Crossing, p: &BoundaryPoint, low: f64, high: f64) -> SolveError {
+    SolveError::Eigen(format!(
+        "the direct {} solve of the {} at {:.4} m/s converged to another boundary ({:.6} m/s, \
+         {:.4} rad/s) outside the sweep's bracket {low:.4}-{high:.4} m/s; refine the sweep",
+        kind_name(c.kind),
+        if c.onset { "onset" } else { "offset" },
+        c.speed,
+        p.speed,
+        p.frequency
+    ))
 }

@@ -4,6 +4,7 @@
 
 pub mod flight;
 pub mod flutter;
+pub mod flutter_boundary;
 pub mod flutter_point;
 pub mod lco;
 pub mod report;
