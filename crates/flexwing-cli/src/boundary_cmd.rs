@@ -49,6 +49,12 @@ pub fn check_arguments(a: &BoundaryArgs) -> Result<()> {
     if a.samples < 2 || a.samples > 10_000 {
         bail!("--samples: between 2 and 10000, not {}", a.samples);
     }
+    if a.interior_sweeps > 1000 {
+        bail!(
+            "--interior-sweeps: at most 1000 (each is a full stability sweep), not {}",
+            a.interior_sweeps
+        );
+    }
     Ok(())
 }
 
@@ -71,6 +77,7 @@ fn curve_params(a: &BoundaryArgs, steady: SteadyParams) -> Result<CurveParams> {
             },
             ..Default::default()
         },
+        interior_sweeps: a.interior_sweeps,
         ..Default::default()
     })
 }
@@ -322,11 +329,12 @@ pub fn report(param: &str, curves: &BoundaryCurves, at: &Samples) -> String {
             ));
         }
     }
-    text.push_str(
-        "\nseeds: sweeps at both ends of the range and beyond every fold; a boundary curve that \
-         touches none of them (an instability born and closed between the sweeps, below the \
-         others) is not found.\n",
-    );
+    text.push_str(&format!(
+        "\nseeds: {} sweeps (both ends of the range, beyond every fold, and any \
+         --interior-sweeps); a boundary curve that touches none of them (an instability born \
+         and closed between the sweeps) is not found.\n",
+        curves.sweeps.len()
+    ));
     text
 }
 

@@ -191,6 +191,10 @@ pub struct BoundaryArgs {
     /// solved on the curves and the lowest onset reported.
     #[arg(long, default_value_t = 21)]
     pub samples: usize,
+    /// Further seeding sweeps at this many equally spaced values inside the range (for an
+    /// instability that is born and closes inside it, touching neither end nor a fold sweep).
+    #[arg(long, default_value_t = 0)]
+    pub interior_sweeps: usize,
 }
 
 #[derive(Args, Debug)]

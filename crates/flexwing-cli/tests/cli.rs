@@ -191,6 +191,94 @@ fn direct_flutter_points_and_sensitivities() {
 }
 
 #[test]
+fn flutter_boundary_in_a_stiffness_follows_the_adjoint_slope() {
+    // The linear flutter boundary against the torsional stiffness GJ, 9000-11000 N m² about the
+    // deck's 10000: at 10000 it is the linear flutter point 32.192466371 m/s
+    // (tests/flutter_point.rs: a sweep refined to 1e-7 m/s, paper Table 3 32.21 m/s), and its
+    // central slope is the adjoint dU/dGJ = 1.642648836e-3 m/s per N m² (checked there against
+    // differences of converged flutter speeds) up to the curvature of U(GJ) over ±1000.
+    let dir = temp_dir("boundary");
+    let v = flexwing_json(
+        &[
+            "flutter-boundary",
+            "--linear",
+            "--json",
+            "--param",
+            "wing.section.GJ",
+            "--range",
+            "9000:11000",
+            "--speeds",
+            "25:40:1",
+            "--samples",
+            "3",
+        ],
+        &dir,
+    );
+    let low = |i: usize| v["samples"][i]["lowest_onset"]["speed"].as_f64().unwrap();
+    assert!((low(1) - 32.192466371).abs() < 1e-6, "{}", low(1));
+    let slope = (low(2) - low(0)) / 2000.0;
+    assert!(
+        (slope - 1.642648836e-3).abs() < 0.01 * 1.642648836e-3,
+        "{slope}"
+    );
+    // Divergence of the straight unswept wing is torsional: its dynamic pressure is
+    // proportional to GJ (closed form of strip-theory torsional divergence, e.g. Bisplinghoff,
+    // Ashley & Halfman, Aeroelasticity, 1955, ch. 8), so U_D(GJ) = U_D(10000) sqrt(GJ / 10000)
+    // exactly (the linear U_D(10000) = 37.27369991 m/s, paper Table 3 37.29).
+    let divergence = |i: usize| {
+        v["samples"][i]["boundaries"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|b| b["kind"] == "Divergence")
+            .unwrap()["speed"]
+            .as_f64()
+            .unwrap()
+    };
+    for (i, gj) in [(0, 9000.0f64), (2, 11000.0)] {
+        let exact = divergence(1) * (gj / 10000.0).sqrt();
+        assert!(
+            (divergence(i) - exact).abs() < 1e-9 * exact,
+            "{gj}: {} against {exact}",
+            divergence(i)
+        );
+    }
+    let curves = v["curves"]["curves"].as_array().unwrap();
+    assert!(curves.iter().any(|c| c["kind"] == "Flutter"));
+    for f in ["curves.csv", "folds.csv", "samples.csv", "boundary.png"] {
+        assert!(dir.join("out/flutter-boundary").join(f).exists(), "{f}");
+    }
+    // A parameter that is not a number of the deck is an error naming it.
+    let out = flexwing(
+        &[
+            "flutter-boundary",
+            "--linear",
+            "--param",
+            "wing.section.EA",
+            "--range",
+            "1:2",
+        ],
+        &dir,
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("wing.section.EA"), "{err}");
+    // A reversed range is refused before any work.
+    let out = flexwing(
+        &[
+            "flutter-boundary",
+            "--param",
+            "wing.section.GJ",
+            "--range",
+            "2:1",
+        ],
+        &dir,
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--range"));
+}
+
+#[test]
 fn bad_speed_range_is_a_clear_error() {
     let dir = temp_dir("speeds");
     let out = flexwing(&["flutter", "--speeds", "0:10:1"], &dir);

@@ -14,7 +14,20 @@ fn main() {
         args.first().copied().unwrap_or(0.0),
         args.get(1).copied().unwrap_or(1.0),
     );
+    let tip = std::env::var("TIPLOAD").is_ok();
     let family = |q: f64| -> Result<flexwing::Model, SolveError> {
+        if tip {
+            let mut d = deck::read_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &[]).unwrap();
+            d.point_loads.push(deck::PointLoadInput {
+                point: "tip".into(),
+                force: [0.0, 0.0, q],
+                moment: [0.0; 3],
+                follower: false,
+            });
+            return d
+                .to_model()
+                .map_err(|e| SolveError::BadInput(e.to_string()));
+        }
         let o = vec![
             "gravity.enabled=true".to_string(),
             format!("flight.root_aoa_deg={q:e}"),
@@ -26,7 +39,11 @@ fn main() {
     let mut params = CurveParams {
         range: (a, b),
         sweep: StabilityParams {
-            speeds: (0..=70).map(|i| 5.0 + 0.5 * i as f64).collect(),
+            speeds: if tip {
+                (0..=60).map(|i| 10.0 + 0.5 * i as f64).collect()
+            } else {
+                (0..=70).map(|i| 5.0 + 0.5 * i as f64).collect()
+            },
             modes: 5,
             ..Default::default()
         },
@@ -36,6 +53,16 @@ fn main() {
     params.point.steady.load_steps = 10;
     let t = std::time::Instant::now();
     let c = boundary_curves(&family, &SystemOptions::default(), &params).unwrap();
+    if let Ok(v) = std::env::var("PROBE") {
+        for q in v.split(',').map(|x| x.parse::<f64>().unwrap()) {
+            let r = c.at(&family, &SystemOptions::default(), &params, q);
+            println!(
+                "probe {q}: {:?}",
+                r.map(|v| v.iter().map(|b| (b.speed, b.frequency)).collect::<Vec<_>>())
+            );
+        }
+        return;
+    }
     println!("time {:?}", t.elapsed());
     for s in &c.sweeps {
         println!(

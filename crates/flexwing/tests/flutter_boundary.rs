@@ -62,13 +62,14 @@ fn lowest_onset(curves: &BoundaryCurves, params: &CurveParams, q: f64) -> Option
 
 #[test]
 fn fig2_curve_through_the_jump_matches_the_sweeps() {
-    let params = fig2_params((0.0, 1.0));
+    let params = fig2_params((0.0, 6.0));
     let family = gravity_wing_family();
     let curves = boundary_curves(&family, &SystemOptions::default(), &params).unwrap();
-    // The lowest flutter onset of the stability sweeps (`flexwing reproduce`, Fig. 2 column
-    // flutter_speed_m_s of scripts/reproduce-baseline/fig2.csv: 25 sweeps of 71 speeds, each
-    // crossing refined by the sweep's root finding). The paper's curve (Fig. 2) jumps between
-    // 0.61 and 0.63 deg; here between 0.6 and 0.65.
+    // The lowest flutter onset of the stability sweeps (`flexwing reproduce` before the curves,
+    // Fig. 2, column flutter_speed_m_s of scripts/reproduce-baseline/fig2.csv at commit
+    // 1233c4f: 25 sweeps of 71 speeds, each crossing refined to 0.01 m/s by the sweep's root
+    // finding). The paper's curve (Fig. 2) jumps between 0.61 and 0.63 deg; here between 0.6
+    // and 0.65.
     let sweeps = [
         (0.0, 22.59485163589029),
         (0.25, 23.14826458599611),
@@ -79,6 +80,14 @@ fn fig2_curve_through_the_jump_matches_the_sweeps() {
         (0.7, 29.808612617832367),
         (0.75, 29.518145586606824),
         (1.0, 28.222091562093013),
+        (1.5, 26.193905737389787),
+        (2.0, 24.642559745648143),
+        (2.5, 23.393435818349595),
+        (3.0, 22.353461397847173),
+        (3.5, 21.46767376225783),
+        (4.0, 20.701569858332896),
+        (4.5, 20.0334419409476),
+        (5.0, 19.453148512328852),
     ];
     for (alpha, speed) in sweeps {
         let ours = lowest_onset(&curves, &params, alpha).unwrap();
@@ -87,21 +96,26 @@ fn fig2_curve_through_the_jump_matches_the_sweeps() {
             "{alpha} deg: curve {ours}, sweeps {speed}"
         );
     }
+    // The flutter range closes between 5.5 deg (a sweep still finds 19.00-19.09 m/s there)
+    // and 5.75 deg (none below 37 m/s).
+    assert!(lowest_onset(&curves, &params, 5.5).unwrap() < 19.1);
+    assert!(lowest_onset(&curves, &params, 5.75).unwrap() > 37.0);
     // The jump is a fold of the low-speed curve: its onset and offset meet between 0.6 and
-    // 0.65 deg, and no point of the curve lies beyond it.
+    // 0.65 deg, and no point of its low-speed part lies beyond it (up to 0.7 deg).
     let closing: Vec<_> = curves
         .curves
         .iter()
         .flat_map(|c| c.folds.iter().map(move |f| (c, f)))
         .filter(|(_, f)| f.maximum && f.speed < 26.0)
         .collect();
-    assert_eq!(closing.len(), 1, "{:?}", curves.curves);
+    assert_eq!(closing.len(), 2, "{:?}", curves.curves);
+    assert!(closing[1].1.parameter > 5.5 && closing[1].1.parameter < 5.75);
     let (curve, fold) = closing[0];
     assert!(fold.parameter > 0.6 && fold.parameter < 0.65, "{fold:?}");
     let beyond = curve
         .points
         .iter()
-        .filter(|p| p.speed < 26.0 && p.parameter > fold.parameter + 1e-4)
+        .filter(|p| p.speed < 26.0 && p.parameter > fold.parameter + 1e-4 && p.parameter < 0.7)
         .count();
     assert_eq!(beyond, 0, "curve points beyond the fold at {fold:?}");
     // Onset below the fold, offset above it: the labels turn there.
@@ -183,6 +197,66 @@ fn the_direct_offset_of_a_narrow_flutter_range_stays_in_its_bracket() {
     for (c, p) in r.crossings.iter().zip(&solved) {
         let p = p.as_ref().unwrap();
         assert!((p.speed - c.speed).abs() < 1e-5, "{c:?}: {}", p.speed);
+    }
+}
+
+#[test]
+fn tip_load_curves_match_the_sweeps_of_figs_8_and_9() {
+    // Figs. 8 and 9: the wing bent by a dead tip load, root AoA 0, no gravity, sweeps of 10-40
+    // m/s. Reference: the lowest flutter onset of the stability sweeps, scripts/reproduce-
+    // baseline/fig8_fig9.csv at commit 1233c4f (refined to 0.01 m/s by the sweeps).
+    let cases: [(&str, &[(f64, f64)]); 2] = [
+        (
+            "wing.section.psi=0",
+            &[
+                (0.0, 32.19246636324853),
+                (10.0, 29.757052744202554),
+                (20.0, 25.173469759746368),
+                (30.0, 22.26372417203766),
+                (40.0, 22.457472283835248),
+            ],
+        ),
+        (
+            "wing.section.psi=0.2",
+            &[
+                (0.0, 31.62149428080043),
+                (10.0, 31.408360377587407),
+                (20.0, 27.28022523123997),
+                (30.0, 22.948381245527223),
+                (40.0, 22.918546902205723),
+            ],
+        ),
+    ];
+    for (psi, reference) in cases {
+        let family = move |load: f64| -> Result<Model, SolveError> {
+            let mut d = deck::read_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &[psi.into()])
+                .map_err(|e| SolveError::BadInput(e.to_string()))?;
+            d.point_loads.push(deck::PointLoadInput {
+                point: "tip".into(),
+                force: [0.0, 0.0, load],
+                moment: [0.0; 3],
+                follower: false,
+            });
+            d.to_model()
+                .map_err(|e| SolveError::BadInput(e.to_string()))
+        };
+        let mut params = fig2_params((0.0, 40.0));
+        params.sweep.speeds = speeds(10.0, 40.0, 0.5);
+        let curves = boundary_curves(&family, &SystemOptions::default(), &params).unwrap();
+        for &(load, speed) in reference {
+            let ours = curves
+                .at(&family, &SystemOptions::default(), &params, load)
+                .unwrap()
+                .iter()
+                .filter(|b| b.onset && b.kind == InstabilityKind::Flutter)
+                .map(|b| b.speed)
+                .reduce(f64::min)
+                .unwrap();
+            assert!(
+                (ours - speed).abs() < 0.02,
+                "{psi}, {load} N: curve {ours}, sweeps {speed}"
+            );
+        }
     }
 }
 

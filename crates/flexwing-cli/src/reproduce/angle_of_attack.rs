@@ -128,7 +128,7 @@ pub(super) fn fig7(dir: &Path, report: &mut String) -> Result<serde_json::Value>
         report,
         "\nPaper: flutter occurs in a small speed range above the critical speed; the range and strength \
          shrink with the angle of attack, and near 4.5 deg the damping turns back before reaching zero. \
-         Here the range closes between 5.25 and 5.5 deg (docs/theory-notes.md).\n"
+         Here the range closes at 5.53 deg (the fold of the Fig. 2 boundary curve below; docs/theory-notes.md).\n"
     );
     Ok(json!(out))
 }
@@ -139,23 +139,40 @@ pub(super) fn fig2(dir: &Path, report: &mut String) -> Result<(serde_json::Value
     let mut alphas: Vec<f64> = (0..=20).map(|i| 0.25 * i as f64).collect();
     alphas.extend([0.55, 0.6, 0.65, 0.7]);
     alphas.sort_by(f64::total_cmp);
-    let cases = alphas
+    // The boundary curves in the root AoA (flutter_boundary), over 0-6 deg to show where the
+    // flutter range closes; the onsets solved on them at each angle.
+    let family = |alpha: f64| -> Result<flexwing::Model, flexwing::error::SolveError> {
+        gravity_wing_deck(alpha)
+            .and_then(|d| Ok(d.to_model()?))
+            .map_err(|e| flexwing::error::SolveError::BadInput(format!("{e:#}")))
+    };
+    let (_, sweep) = nonlinear_case(0.0, speeds(5.0, 40.0, 0.5))?;
+    let params = boundary_params((0.0, 6.0), &sweep);
+    let found =
+        study::lowest_onsets_on_curves(&family, &SystemOptions::default(), &params, &alphas)
+            .context("the Fig. 2 boundary curves failed")?;
+    let mut problems = found.problems.clone();
+    let points: Vec<(f64, Option<FlutterOnset>)> = alphas
         .iter()
-        .map(|&alpha| {
-            let label = format!("root AoA {alpha} deg");
-            case(label, nonlinear_case(alpha, speeds(5.0, 40.0, 0.5)))
-        })
+        .copied()
+        .zip(found.onsets.iter().copied())
         .collect();
-    let runs: Vec<(f64, study::FlutterCaseResult)> =
-        alphas.iter().copied().zip(run_cases(cases)?).collect();
-    let problems: Vec<String> = runs.iter().filter_map(|(_, r)| r.note()).collect();
-    let points: Vec<(f64, Option<FlutterOnset>)> =
-        runs.iter().map(|(a, r)| (*a, r.onset)).collect();
-    let curves: TipCurves = runs
-        .iter()
-        .filter(|(a, _)| [0.0, 0.5, 1.0, 2.0].contains(a))
-        .map(|(a, r)| (*a, r.tip_curve.clone()))
-        .collect();
+    // Fig. 6 draws the static tip displacement against speed at four of the angles.
+    let mut curves: TipCurves = Vec::new();
+    for alpha in [0.0, 0.5, 1.0, 2.0] {
+        let tip = study::static_tip_curve(
+            &family(alpha)?,
+            &SystemOptions::default(),
+            &sweep.speeds,
+            &sweep.steady,
+        )?;
+        problems.extend(
+            tip.failures
+                .iter()
+                .map(|(u, e)| format!("static tip curve at {alpha} deg: {u} m/s failed: {e}")),
+        );
+        curves.push((alpha, tip.points));
+    }
     let nan = FlutterOnset {
         speed: f64::NAN,
         frequency: f64::NAN,
@@ -276,9 +293,38 @@ pub(super) fn fig2(dir: &Path, report: &mut String) -> Result<(serde_json::Value
          where its flutter speed jumps off the plot). The paper's tip displacement matches the centre of the last element \
          (15 m from the root) rather than the tip node. Figures: fig2.png, fig3.png.\n"
     );
+    let folds: Vec<String> = found
+        .curves
+        .curves
+        .iter()
+        .filter(|c| c.kind == flutter::InstabilityKind::Flutter)
+        .flat_map(|c| c.folds.iter())
+        .map(|f| {
+            format!(
+                "{:.3} deg at {:.2} m/s ({})",
+                f.parameter,
+                f.speed,
+                if f.maximum {
+                    "a flutter range closes above"
+                } else {
+                    "a range opens above"
+                }
+            )
+        })
+        .collect();
+    let _ = writeln!(
+        report,
+        "Computed by following the flutter boundary in the root AoA (pseudo-arclength continuation of the direct \
+         flutter point, `flexwing flutter-boundary --param flight.root_aoa_deg`), seeded by sweeps of 5-40 m/s at \
+         0 and 6 deg and beyond every fold; each angle solved on the curves. Folds, where an onset and an offset \
+         meet (estimated from the curve points): {}. The lowest onset jumps at the first (the paper: between 0.61 \
+         and 0.63 deg).\n",
+        folds.join("; ")
+    );
     report_problems(report, &problems);
     Ok((
         json!({
+            "folds": found.curves.curves.iter().flat_map(|c| c.folds.iter()).collect::<Vec<_>>(),
             "points": points.iter().map(|(a, p)| json!({"alpha_deg": a, "flutter": p.map(|p| json!({"speed": p.speed, "frequency": p.frequency, "tip_u3": p.tip_node, "last_element_centre_u3": p.tip_element, "refined": p.refined}))})).collect::<Vec<_>>(),
             "problems": problems,
         }),

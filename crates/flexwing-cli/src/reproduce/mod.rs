@@ -97,11 +97,11 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
         out.insert("fig7".into(), fig7(&dir, &mut report)?);
         let (f2, tip_curves) = fig2(&dir, &mut report)?;
         out.insert("fig2".into(), f2);
-        let (f8, upward) = tip_load_flutter(&dir, &mut report)?;
+        let (f8, upward, downward) = tip_load_flutter(&dir, &mut report)?;
         out.insert("fig8_fig9".into(), f8);
         out.insert(
             "fig6".into(),
-            fig6(&dir, &mut report, &tip_curves, &upward)?,
+            fig6(&dir, &mut report, &tip_curves, &upward, &downward)?,
         );
     }
     if args.study.as_deref().is_none_or(|s| s == "dynamics") {
@@ -173,23 +173,25 @@ fn nonlinear_case(
     Ok((d.to_model()?, params))
 }
 
-/// Run the cases of a study on every core (see [`study::run_flutter_cases`]).
-fn run_cases(cases: Result<Vec<study::FlutterCase>>) -> Result<Vec<study::FlutterCaseResult>> {
-    Ok(study::run_flutter_cases(&cases?, 0))
-}
-
-/// A case of a study: the model and sweep that `build` makes, labelled.
-fn case(
-    label: String,
-    build: Result<(flexwing::Model, flutter::StabilityParams)>,
-) -> Result<study::FlutterCase> {
-    let (model, params) = build?;
-    Ok(study::FlutterCase {
-        label,
-        model,
-        options: SystemOptions::default(),
-        params,
-    })
+/// The boundary-curve settings of a study from the sweep it would run at one parameter value
+/// (its speeds are the seeding sweeps' and the speed window).
+fn boundary_params(
+    range: (f64, f64),
+    sweep: &flutter::StabilityParams,
+) -> flexwing::flutter_boundary::CurveParams {
+    flexwing::flutter_boundary::CurveParams {
+        range,
+        sweep: sweep.clone(),
+        point: flexwing::flutter_point::PointParams {
+            linear: sweep.linear,
+            steady: flexwing::static_solve::SteadyParams {
+                check_stability: false,
+                ..sweep.steady
+            },
+            ..Default::default()
+        },
+        ..Default::default()
+    }
 }
 
 /// Append the problems of a study to the report (nothing if there were none).

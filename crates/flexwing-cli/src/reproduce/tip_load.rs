@@ -48,10 +48,7 @@ fn tip_load_case(
 
 /// Paper Figs. 5, 8 and 9: flutter speed of the wing deformed by a tip load (root AoA 0, no
 /// gravity), for the baseline wing, torsion/edgewise coupling psi = +-0.2 and a precurved wing.
-pub(super) fn tip_load_flutter(
-    dir: &Path,
-    report: &mut String,
-) -> Result<(serde_json::Value, Vec<FlutterOnset>)> {
+pub(super) fn tip_load_flutter(dir: &Path, report: &mut String) -> Result<TipLoadOnsets> {
     use crate::paper_data::*;
     let variants = [
         TipLoadVariant {
@@ -76,19 +73,36 @@ pub(super) fn tip_load_flutter(
         },
     ];
     let loads: Vec<f64> = (0..=16).map(|i| 2.5 * i as f64).collect();
-    let jobs: Vec<(usize, f64)> = (0..variants.len())
-        .flat_map(|v| loads.iter().map(move |&l| (v, l)))
-        .collect();
-    let cases = jobs
+    // Fig. 6's downward loads ride on the baseline curves (one range, -45 to 40 N).
+    let downward: Vec<f64> = (1..=18).map(|i| -2.5 * i as f64).collect();
+    let found: Vec<Result<study::OnsetsOnCurves>> = {
+        use rayon::prelude::*;
+        variants
+            .par_iter()
+            .enumerate()
+            .map(|(v, variant)| {
+                if v == 0 {
+                    let samples: Vec<f64> = downward.iter().chain(&loads).copied().collect();
+                    onsets_in_tip_load(variant.edit, (-45.0, 40.0), &samples)
+                } else {
+                    onsets_in_tip_load(variant.edit, (0.0, 40.0), &loads)
+                }
+            })
+            .collect()
+    };
+    let mut found = found.into_iter().collect::<Result<Vec<_>>>()?;
+    // The baseline's downward part, for Fig. 6.
+    let below: Vec<Option<FlutterOnset>> = found[0].onsets.drain(..downward.len()).collect();
+    let downward: Vec<(f64, Option<FlutterOnset>)> = downward.into_iter().zip(below).collect();
+    let problems: Vec<String> = variants
         .iter()
-        .map(|&(v, load)| {
-            let label = format!("{}, tip load {load} N", variants[v].label);
-            case(label, tip_load_case(load, variants[v].edit))
-        })
+        .zip(&found)
+        .flat_map(|(v, f)| f.problems.iter().map(move |p| format!("{}: {p}", v.label)))
         .collect();
-    let runs = run_cases(cases)?;
-    let problems: Vec<String> = runs.iter().filter_map(|r| r.note()).collect();
-    let results: Vec<Option<FlutterOnset>> = runs.iter().map(|r| r.onset).collect();
+    let results: Vec<Option<FlutterOnset>> = found
+        .iter()
+        .flat_map(|f| f.onsets.iter().copied())
+        .collect();
     let _ = writeln!(
         report,
         "## Figs. 5, 8, 9: flutter speed of the wing bent by a dead tip load (root AoA 0, no gravity)\n"
@@ -117,7 +131,16 @@ pub(super) fn tip_load_flutter(
             crow.push(p.map_or(f64::NAN, |p| p.speed));
         }
         let base = results[i];
-        row.push(base.map_or("-".into(), |p| format!("{:.3}", p.tip_node)));
+        row.push(base.map_or("-".into(), |p| {
+            format!(
+                "{:.3}",
+                if p.tip_node.abs() < 1e-9 {
+                    0.0
+                } else {
+                    p.tip_node
+                }
+            )
+        }));
         row.push(base.map_or("-".into(), |p| format!("{:.2}", p.frequency)));
         crow.push(base.map_or(f64::NAN, |p| p.tip_node));
         crow.push(base.map_or(f64::NAN, |p| p.frequency));
@@ -194,7 +217,7 @@ pub(super) fn tip_load_flutter(
         .map(|(l, p)| {
             vec![
                 format!("{l:.1}"),
-                format!("{:.3}", p.tip_element),
+                format!("{:.3}", at_rest(p.tip_element)),
                 format!("{:.2}", p.speed),
                 interpolate(&FIG5_FLUTTER_SPEED, p.tip_element)
                     .map_or("-".into(), |u| format!("{u:.2}")),
@@ -252,10 +275,41 @@ pub(super) fn tip_load_flutter(
                     })).collect::<Vec<_>>(),
                 }))
                 .collect::<Vec<_>>(),
+            "folds": variants.iter().zip(&found).map(|(v, f)| json!({
+                "variant": v.label,
+                "folds": f.curves.curves.iter().flat_map(|c| c.folds.iter()).collect::<Vec<_>>(),
+            })).collect::<Vec<_>>(),
             "problems": problems,
         }),
         baseline,
+        downward,
     ))
+}
+
+/// What the tip-load study gives Fig. 6: its JSON, the baseline's onsets under upward loads,
+/// and under downward loads (load [N], onset).
+type TipLoadOnsets = (
+    serde_json::Value,
+    Vec<FlutterOnset>,
+    Vec<(f64, Option<FlutterOnset>)>,
+);
+
+/// The lowest flutter onset of a tip-load variant at each load, solved on its boundary curves
+/// in the tip load over `range` [N] (flutter_boundary).
+fn onsets_in_tip_load(
+    edit: fn(&mut deck::Deck),
+    range: (f64, f64),
+    loads: &[f64],
+) -> Result<study::OnsetsOnCurves> {
+    let family = move |load: f64| -> Result<flexwing::Model, flexwing::error::SolveError> {
+        tip_load_case(load, edit)
+            .map(|(m, _)| m)
+            .map_err(|e| flexwing::error::SolveError::BadInput(format!("{e:#}")))
+    };
+    let (_, sweep) = tip_load_case(0.0, edit)?;
+    let params = boundary_params(range, &sweep);
+    study::lowest_onsets_on_curves(&family, &SystemOptions::default(), &params, loads)
+        .context("the tip-load boundary curves failed")
 }
 
 /// Paper Fig. 6: the flutter speed of the wing bent up or down by a tip load (root AoA 0, no
@@ -267,21 +321,12 @@ pub(super) fn fig6(
     report: &mut String,
     curves: &TipCurves,
     upward: &[FlutterOnset],
+    downward: &[(f64, Option<FlutterOnset>)],
 ) -> Result<serde_json::Value> {
     use crate::paper_data::*;
-    let loads: Vec<f64> = (1..=18).map(|i| -2.5 * i as f64).collect();
-    let cases = loads
+    let mut line: Vec<(f64, f64)> = downward
         .iter()
-        .map(|&load| {
-            let label = format!("downward tip load {} N", -load);
-            case(label, tip_load_case(load, |_| {}))
-        })
-        .collect();
-    let runs = run_cases(cases)?;
-    let problems: Vec<String> = runs.iter().filter_map(|r| r.note()).collect();
-    let mut line: Vec<(f64, f64)> = runs
-        .iter()
-        .filter_map(|r| r.onset)
+        .filter_map(|(_, p)| *p)
         .chain(upward.iter().copied())
         .map(|p| (p.tip_element, p.speed))
         .collect();
@@ -331,14 +376,13 @@ pub(super) fn fig6(
     chart.x_range = Some((-3.0, 3.0));
     chart.y_range = Some((0.0, 40.0));
     plot::draw_png_svg(dir, "fig6", &chart)?;
-    let rows: Vec<Vec<String>> = loads
+    let rows: Vec<Vec<String>> = downward
         .iter()
-        .zip(&runs)
-        .filter_map(|(l, r)| r.onset.map(|p| (l, p)))
+        .filter_map(|(l, p)| p.map(|p| (l, p)))
         .map(|(l, p)| {
             vec![
                 format!("{l:.1}"),
-                format!("{:.3}", p.tip_element),
+                format!("{:.3}", at_rest(p.tip_element)),
                 format!("{:.2}", p.speed),
                 interpolate(&FIG6_FLUTTER_VS_TIP_DISP, p.tip_element)
                     .map_or("-".into(), |u| format!("{u:.2}")),
@@ -367,12 +411,20 @@ pub(super) fn fig6(
         report,
         "\nThe static tip curves at 2 deg are compared in the Fig. 7 section; the others are drawn in fig6.png beside the \
          paper's (digitised by AeroBeams.jl). Where a static curve crosses the flutter line the wing at that root AoA \
-         flutters.\n"
+         flutters. The downward loads are solved on the baseline's boundary curves of Figs. 5, 8, 9 (their problems \
+         are listed there).\n"
     );
-    report_problems(report, &problems);
     Ok(json!({
         "flutter_line": line,
         "static_tip_curves": curves.iter().map(|(a, c)| json!({"alpha_deg": a, "speed_tip_u3": c})).collect::<Vec<_>>(),
-        "problems": problems,
     }))
+}
+
+/// A displacement of the unloaded wing, at rest to round-off of either sign, printed as 0.
+fn at_rest(u: f64) -> f64 {
+    if u.abs() < 1e-9 {
+        0.0
+    } else {
+        u
+    }
 }

@@ -56,6 +56,10 @@ pub struct CurveParams {
     /// Sweeps just beyond every fold to find the next boundary (the jump to another mode).
     /// Default: true.
     pub fold_sweeps: bool,
+    /// Further seeding sweeps at this many equally spaced values inside the range, for
+    /// curves that touch neither end nor a fold sweep (an instability born and closed
+    /// inside the range). Default: 0.
+    pub interior_sweeps: usize,
 }
 
 impl Default for CurveParams {
@@ -70,6 +74,7 @@ impl Default for CurveParams {
             max_points: 400,
             parameter_step: 1e-6,
             fold_sweeps: true,
+            interior_sweeps: 0,
         }
     }
 }
@@ -689,9 +694,12 @@ impl<'f> Tracer<'f> {
         (record, seeds)
     }
 
-    /// The boundary of `curve` at q, solved from the segments that span q (all of them).
-    fn solve_on(&mut self, curve: &Curve, q: f64) -> Vec<(bool, Solved)> {
-        let mut out: Vec<(bool, Solved)> = Vec::new();
+    /// The boundary of `curve` at q, solved on every segment that spans q: from the
+    /// interpolation of the segment's ends, then from each end itself. A segment where none of
+    /// them converges to a point on it (its speed and frequency within the segment's range and
+    /// a segment length) is an error, never left out.
+    fn solve_on(&mut self, curve: &Curve, q: f64) -> Vec<Result<(bool, Solved), SolveError>> {
+        let mut out: Vec<Result<(bool, Solved), SolveError>> = Vec::new();
         for w in curve.points.windows(2) {
             let (p, r) = (&w[0], &w[1]);
             let (lo, hi) = (p.parameter.min(r.parameter), p.parameter.max(r.parameter));
@@ -709,7 +717,7 @@ impl<'f> Tracer<'f> {
             } else {
                 Complex64::new(1.0, 0.0)
             };
-            let it = Iterate {
+            let at = |t: f64| Iterate {
                 x: p.state
                     .iter()
                     .zip(&r.state)
@@ -724,26 +732,79 @@ impl<'f> Tracer<'f> {
                     .map(|(a, b)| a + (b * scale - a) * t)
                     .collect(),
             };
-            let res = self.correct(curve.kind, it, q, Row::fixed_parameter(q));
-            if let Ok(s) = res {
-                // On this segment: no farther from it than its own length (in the scaled
-                // plane; the curve bulges off its chord).
-                let (ulo, uhi) = (p.speed.min(r.speed), p.speed.max(r.speed));
-                let slack = self.distance((p.parameter, p.speed), (r.parameter, r.speed))
-                    * self.scale_u
-                    + 1e-6 * uhi;
-                let onset = if t < 0.5 { p.onset } else { r.onset };
-                if s.point.speed >= ulo - slack
-                    && s.point.speed <= uhi + slack
-                    && !out
-                        .iter()
-                        .any(|(_, o)| (o.point.speed - s.point.speed).abs() <= 1e-7 * s.point.speed)
-                {
-                    out.push((onset, s));
+            // On this segment: no farther from it than its own length (in the scaled plane;
+            // the curve bulges off its chord), at a frequency of the segment's.
+            let (ulo, uhi) = (p.speed.min(r.speed), p.speed.max(r.speed));
+            let slack = self.distance((p.parameter, p.speed), (r.parameter, r.speed))
+                * self.scale_u
+                + 1e-6 * uhi;
+            let (wlo, whi) = (p.frequency.min(r.frequency), p.frequency.max(r.frequency));
+            let slack_w = (whi - wlo) + 0.05 * whi + 1e-6;
+            let on_segment = |s: &Solved| {
+                (ulo - slack..=uhi + slack).contains(&s.point.speed)
+                    && (wlo - slack_w..=whi + slack_w).contains(&s.point.frequency)
+            };
+            let onset = if t < 0.5 { p.onset } else { r.onset };
+            let mut found = None;
+            let mut why = String::new();
+            for start in [Some(t), Some(0.0), Some(1.0), None] {
+                let solved = match start {
+                    Some(t) => self.correct(curve.kind, at(t), q, Row::fixed_parameter(q)),
+                    // Afresh at q: the steady state and the root nearest the interpolation.
+                    None => self.solve_afresh(curve.kind, &at(t), q),
+                };
+                match solved {
+                    Ok(s) if on_segment(&s) => {
+                        found = Some(s);
+                        break;
+                    }
+                    Ok(s) => {
+                        why = format!(
+                            "converged off the segment ({:.6} m/s, {:.4} rad/s)",
+                            s.point.speed, s.point.frequency
+                        )
+                    }
+                    Err(e) => why = e.to_string(),
                 }
+            }
+            match found {
+                Some(s) => {
+                    let duplicate = out.iter().any(|o| {
+                        o.as_ref().is_ok_and(|(_, o)| {
+                            (o.point.speed - s.point.speed).abs() <= 1e-7 * s.point.speed
+                        })
+                    });
+                    if !duplicate {
+                        out.push(Ok((onset, s)));
+                    }
+                }
+                None => out.push(Err(SolveError::Eigen(format!(
+                    "the boundary at q = {q} between the curve points ({:.6}, {:.4} m/s) and \
+                     ({:.6}, {:.4} m/s) was not found: {why}",
+                    p.parameter, p.speed, r.parameter, r.speed
+                )))),
             }
         }
         out
+    }
+
+    /// The boundary at q from the steady state at q and the pencil's root nearest the guess
+    /// (the direct solve of [`crate::flutter_point`] at a fixed parameter).
+    fn solve_afresh(
+        &self,
+        kind: InstabilityKind,
+        guess: &Iterate,
+        q: f64,
+    ) -> Result<Solved, SolveError> {
+        let system = self.system_at(q)?;
+        let solver =
+            BoundarySolver::with_structure(&system, self.params.point, self.steady.clone())?;
+        let root = Complex64::new(0.0, guess.omega);
+        let start = solver.guess_at(guess.speed, root, Some(&guess.x))?;
+        Ok(Solved {
+            parameter: q,
+            point: solver.solve(kind, &start)?,
+        })
     }
 
     /// Whether a seed lies on one of the curves.
@@ -761,9 +822,13 @@ impl<'f> Tracer<'f> {
                     && seed.point.speed <= uhi + 0.1 * self.scale_u
             });
             if near
-                && self.solve_on(c, seed.parameter).iter().any(|(_, s)| {
-                    (s.point.speed - seed.point.speed).abs() <= 1e-6 * seed.point.speed
-                })
+                && self
+                    .solve_on(c, seed.parameter)
+                    .iter()
+                    .flatten()
+                    .any(|(_, s)| {
+                        (s.point.speed - seed.point.speed).abs() <= 1e-6 * seed.point.speed
+                    })
             {
                 return true;
             }
@@ -840,6 +905,11 @@ pub fn boundary_curves(
     };
     pending.extend(sweep_at(&tracer, a, "range start".into(), &mut out));
     pending.extend(sweep_at(&tracer, b, "range end".into(), &mut out));
+    let interior = params.interior_sweeps;
+    for i in 1..=interior {
+        let q = a + (b - a) * i as f64 / (interior + 1) as f64;
+        pending.extend(sweep_at(&tracer, q, "interior".into(), &mut out));
+    }
     let mut swept_folds = 0;
     while let Some(seed) = pending.pop_front() {
         if tracer.covered(&out.curves, &seed) {
@@ -917,7 +987,8 @@ impl BoundaryCurves {
         let mut tracer = Tracer::new(family, options, params)?;
         let mut out = Vec::new();
         for (i, c) in self.curves.iter().enumerate() {
-            for (onset, s) in tracer.solve_on(c, q) {
+            for solved in tracer.solve_on(c, q) {
+                let (onset, s) = solved?;
                 let p = tracer.curve_point(&s, onset)?;
                 out.push(BoundaryAt {
                     curve: i,

@@ -238,6 +238,141 @@ pub fn first_flutter_onset(r: &StabilityResult) -> Option<FlutterOnset> {
     })
 }
 
+/// The static u3 at the centre of the element with the largest displacement against speed
+/// ([m/s], [m]): the steady states of a stability sweep without its eigen analysis, by the
+/// same continuation (each speed from the previous state in one load step, with halvings; from
+/// rest with the full load stepping where that fails). Failed speeds are left out and returned.
+pub fn static_tip_curve(
+    model: &Model,
+    options: &SystemOptions,
+    speeds: &[f64],
+    steady: &SteadyParams,
+) -> Result<StaticTipCurve, SolveError> {
+    let system = System::with_options(model, options)?;
+    let structure = static_solve::structure(&system)?;
+    let rest = SteadyParams {
+        check_stability: false,
+        ..*steady
+    };
+    let continued = SteadyParams {
+        load_steps: 1,
+        max_halvings: rest.max_halvings + rest.load_steps.max(1).ilog2() as usize + 1,
+        ..rest
+    };
+    let (mut curve, mut failures) = (Vec::new(), Vec::new());
+    let mut previous: Option<Vec<f64>> = None;
+    for &speed in speeds {
+        let inputs = system.operating_point().at_speed(speed);
+        let solve = |sp: &SteadyParams, guess: Option<&[f64]>| {
+            static_solve::solve_with(&system, &structure, &inputs, sp, guess)
+        };
+        let sol = match previous.as_deref() {
+            Some(guess) => solve(&continued, Some(guess)).or_else(|_| solve(&rest, None)),
+            None => solve(&rest, None),
+        };
+        match sol {
+            Ok(sol) => {
+                let u3 = (0..system.n_elements())
+                    .map(|e| system.element_state(&sol.x, e).u)
+                    .max_by(|a, b| a.norm().total_cmp(&b.norm()))
+                    .map_or(0.0, |u| u[2]);
+                curve.push((speed, u3));
+                previous = Some(sol.x);
+            }
+            Err(e) => failures.push((speed, e)),
+        }
+    }
+    Ok(StaticTipCurve {
+        points: curve,
+        failures,
+    })
+}
+
+/// What [`static_tip_curve`] finds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticTipCurve {
+    /// (speed [m/s], u3 [m]) at every speed that converged.
+    pub points: Vec<(f64, f64)>,
+    /// The speeds that failed, with the error.
+    pub failures: Vec<(f64, SolveError)>,
+}
+
+/// The lowest flutter onset at each sample of a parameter, solved on the boundary curves of
+/// the family ([`crate::flutter_boundary`]; the samples inside `params.range`): the exact
+/// boundary points and the static deflection there. Also what went wrong (failed seeding speeds, crossings
+/// that seed no curve, curves that could not be continued, samples not solved).
+pub fn lowest_onsets_on_curves(
+    family: &crate::flutter_boundary::Family<'_>,
+    options: &SystemOptions,
+    params: &crate::flutter_boundary::CurveParams,
+    samples: &[f64],
+) -> Result<OnsetsOnCurves, SolveError> {
+    use crate::flutter_boundary::{boundary_curves, CurveEnd};
+    let curves = boundary_curves(family, options, params)?;
+    let mut problems = Vec::new();
+    for s in &curves.sweeps {
+        for (u, e) in &s.failures {
+            problems.push(format!(
+                "seeding sweep at {} ({}): {u} m/s failed: {e}",
+                s.parameter, s.reason
+            ));
+        }
+        for (u, e) in &s.unsolved {
+            problems.push(format!(
+                "seeding sweep at {}: the crossing near {u:.3} m/s seeds no curve: {e}",
+                s.parameter
+            ));
+        }
+    }
+    for (i, c) in curves.curves.iter().enumerate() {
+        for end in [&c.ends.0, &c.ends.1] {
+            // A divergence curve that stops at its seed (the nonlinear steady state turns
+            // there) says so but is not a flutter problem.
+            if let CurveEnd::Failed(why) = end {
+                if c.kind == InstabilityKind::Flutter {
+                    problems.push(format!("flutter curve {i}: {why}"));
+                }
+            }
+        }
+    }
+    let onsets = samples
+        .iter()
+        .map(|&q| match curves.at(family, options, params, q) {
+            Ok(at) => at
+                .iter()
+                .filter(|b| b.onset && b.kind == InstabilityKind::Flutter)
+                .min_by(|a, b| a.speed.total_cmp(&b.speed))
+                .map(|b| FlutterOnset {
+                    speed: b.speed,
+                    frequency: b.frequency,
+                    tip_node: b.tip_u3,
+                    tip_element: b.element_u3,
+                    refined: true,
+                }),
+            Err(e) => {
+                problems.push(format!("at {q}: {e}"));
+                None
+            }
+        })
+        .collect();
+    Ok(OnsetsOnCurves {
+        curves,
+        onsets,
+        problems,
+    })
+}
+
+/// What [`lowest_onsets_on_curves`] finds.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OnsetsOnCurves {
+    /// The boundary curves (their folds are where the lowest onset may jump).
+    pub curves: crate::flutter_boundary::BoundaryCurves,
+    /// The lowest flutter onset at each sample (None: no flutter in the speed window).
+    pub onsets: Vec<Option<FlutterOnset>>,
+    /// What went wrong.
+    pub problems: Vec<String>,
+}
+
 /// One case of a parametric flutter study: a model and the sweep to run on it.
 #[derive(Debug, Clone)]
 pub struct FlutterCase {
