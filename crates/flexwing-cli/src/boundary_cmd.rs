@@ -205,7 +205,7 @@ fn end_name(e: &CurveEnd) -> String {
         CurveEnd::Closed => "closed".into(),
         CurveEnd::ZeroFrequency => "frequency to zero".into(),
         CurveEnd::PointBudget => "point budget (cut)".into(),
-        CurveEnd::Failed(why) => format!("FAILED: {why}"),
+        CurveEnd::Failed(_) => "FAILED (below)".into(),
     }
 }
 
@@ -240,6 +240,13 @@ pub fn report(param: &str, curves: &BoundaryCurves, at: &Samples) -> String {
         &["curve", "kind", "points", "first", "last", "folds", "ends"],
         &rows,
     ));
+    for (i, c) in curves.curves.iter().enumerate() {
+        for end in [&c.ends.0, &c.ends.1] {
+            if let CurveEnd::Failed(why) = end {
+                text.push_str(&format!("curve {i} ends early: {why}\n"));
+            }
+        }
+    }
     let folds: Vec<Vec<String>> = curves
         .curves
         .iter()
@@ -256,12 +263,20 @@ pub fn report(param: &str, curves: &BoundaryCurves, at: &Samples) -> String {
                     } else {
                         format!("a range opens above this {param}")
                     },
+                    if f.refined {
+                        "exact".into()
+                    } else {
+                        "estimate".into()
+                    },
                 ]
             })
         })
         .collect();
     if !folds.is_empty() {
-        text.push_str("\nfolds (an onset and an offset meet; estimated from the curve points):\n");
+        text.push_str(
+            "\nfolds (an onset and an offset meet; exact: the extremum of the parameter along \
+             the curve, estimate: from the curve points only):\n",
+        );
         text.push_str(&table::markdown_table(
             &[
                 "curve",
@@ -269,6 +284,7 @@ pub fn report(param: &str, curves: &BoundaryCurves, at: &Samples) -> String {
                 "speed [m/s]",
                 "frequency [rad/s]",
                 "meaning",
+                "located",
             ],
             &folds,
         ));
@@ -395,9 +411,16 @@ pub fn write_outputs(
         .iter()
         .enumerate()
         .flat_map(|(i, c)| {
-            c.folds
-                .iter()
-                .map(move |f| vec![i as f64, f.parameter, f.speed, f.frequency, flag(f.maximum)])
+            c.folds.iter().map(move |f| {
+                vec![
+                    i as f64,
+                    f.parameter,
+                    f.speed,
+                    f.frequency,
+                    flag(f.maximum),
+                    flag(f.refined),
+                ]
+            })
         })
         .collect();
     table::write_csv(
@@ -408,6 +431,7 @@ pub fn write_outputs(
             "speed_m_s",
             "frequency_rad_s",
             "maximum",
+            "exact",
         ],
         &folds,
     )?;

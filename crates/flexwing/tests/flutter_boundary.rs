@@ -118,6 +118,20 @@ fn fig2_curve_through_the_jump_matches_the_sweeps() {
         .filter(|p| p.speed < 26.0 && p.parameter > fold.parameter + 1e-4 && p.parameter < 0.7)
         .count();
     assert_eq!(beyond, 0, "curve points beyond the fold at {fold:?}");
+    // The fold is located exactly (the extremum of q along the curve): just below it the
+    // onset and the offset are both there, just above it neither.
+    assert!(closing.iter().all(|(_, f)| f.refined), "{closing:?}");
+    let low_boundaries = |q: f64| {
+        curves
+            .at(&family, &SystemOptions::default(), &params, q)
+            .unwrap()
+            .iter()
+            .filter(|b| b.speed < 26.0)
+            .map(|b| b.onset)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(low_boundaries(fold.parameter - 1e-5), [true, false]);
+    assert!(low_boundaries(fold.parameter + 1e-5).is_empty());
     // Onset below the fold, offset above it: the labels turn there.
     let near: Vec<_> = curve
         .points

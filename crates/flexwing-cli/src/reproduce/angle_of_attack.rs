@@ -301,7 +301,7 @@ pub(super) fn fig2(dir: &Path, report: &mut String) -> Result<(serde_json::Value
         .flat_map(|c| c.folds.iter())
         .map(|f| {
             format!(
-                "{:.3} deg at {:.2} m/s ({})",
+                "{:.4} deg at {:.3} m/s ({})",
                 f.parameter,
                 f.speed,
                 if f.maximum {
@@ -317,7 +317,7 @@ pub(super) fn fig2(dir: &Path, report: &mut String) -> Result<(serde_json::Value
         "Computed by following the flutter boundary in the root AoA (pseudo-arclength continuation of the direct \
          flutter point, `flexwing flutter-boundary --param flight.root_aoa_deg`), seeded by sweeps of 5-40 m/s at \
          0 and 6 deg and beyond every fold; each angle solved on the curves. Folds, where an onset and an offset \
-         meet (estimated from the curve points): {}. The lowest onset jumps at the first (the paper: between 0.61 \
+         meet (the extremum of the angle along the curve): {}. The lowest onset jumps at the first (the paper: between 0.61 \
          and 0.63 deg).\n",
         folds.join("; ")
     );

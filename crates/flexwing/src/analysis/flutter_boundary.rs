@@ -30,7 +30,11 @@ use crate::newton::SparseStructure;
 use crate::system::{System, SystemOptions};
 
 /// A family of models in one parameter (the same mesh for every value).
-pub type Family<'f> = dyn Fn(f64) -> Result<Model, SolveError> + 'f;
+/// `Sync`: the seeding sweeps at the ends of the range run in parallel.
+pub type Family<'f> = dyn Fn(f64) -> Result<Model, SolveError> + Sync + 'f;
+
+/// Systems a tracer keeps (the three of a corrector iteration, and those of the point before).
+const SYSTEM_CACHE: usize = 6;
 
 /// Settings of a boundary-curve computation.
 #[derive(Debug, Clone, PartialEq)]
@@ -100,6 +104,9 @@ pub struct CurvePoint {
     pub iterations: usize,
     /// Backward error of the root at the point (the independent check).
     pub eigen_residual: f64,
+    /// True at a fold (onset and offset are the same point; `onset` is the label of the
+    /// curve before it).
+    pub fold: bool,
     #[serde(skip)]
     state: Vec<f64>,
     #[serde(skip)]
@@ -118,6 +125,9 @@ pub struct Fold {
     pub frequency: f64,
     /// True if the curve exists below this parameter value only (a maximum of q).
     pub maximum: bool,
+    /// True if it was located by the extremum of q(U) with the speed fixed (to about 1e-8
+    /// relative); false if it is the estimate from the curve points only.
+    pub refined: bool,
 }
 
 /// Why a curve ends.
@@ -247,7 +257,10 @@ struct Tracer<'f> {
     window: (f64, f64),
     /// Sparsity of the steady Jacobian and the bordered matrices (the same for every q).
     steady: SparseStructure,
-    borders: Vec<(usize, std::rc::Rc<Border>)>,
+    borders: Vec<(usize, std::sync::Arc<Border>)>,
+    /// The systems last built (parameter, system): the corrector at a fixed parameter asks
+    /// for the same three every iteration.
+    cache: std::sync::Mutex<Vec<(f64, std::sync::Arc<System>)>>,
     /// Patterns of A and B at the start of the range: every q must give the same.
     patterns: [Vec<(usize, usize)>; 2],
 }
@@ -303,11 +316,21 @@ impl<'f> Tracer<'f> {
             window,
             steady,
             borders: Vec::new(),
+            cache: std::sync::Mutex::new(Vec::new()),
             patterns: [system.pattern_a().to_vec(), system.pattern_b().to_vec()],
         })
     }
 
-    fn system_at(&self, q: f64) -> Result<System, SolveError> {
+    fn system_at(&self, q: f64) -> Result<std::sync::Arc<System>, SolveError> {
+        let cached = |cache: &[(f64, std::sync::Arc<System>)]| {
+            cache
+                .iter()
+                .find(|(p, _)| p.to_bits() == q.to_bits())
+                .map(|(_, s)| s.clone())
+        };
+        if let Some(s) = self.cache.lock().ok().and_then(|c| cached(&c)) {
+            return Ok(s);
+        }
         let system = System::with_options(&(self.family)(q)?, &self.options)?;
         if system.pattern_a() != self.patterns[0].as_slice()
             || system.pattern_b() != self.patterns[1].as_slice()
@@ -316,6 +339,13 @@ impl<'f> Tracer<'f> {
                 "the parameter changes the mesh or the state layout at q = {q}: a boundary \
                  curve needs the same unknowns at every parameter value"
             )));
+        }
+        let system = std::sync::Arc::new(system);
+        if let Ok(mut c) = self.cache.lock() {
+            if c.len() >= SYSTEM_CACHE {
+                c.remove(0);
+            }
+            c.push((q, system.clone()));
         }
         Ok(system)
     }
@@ -328,11 +358,11 @@ impl<'f> Tracer<'f> {
         &mut self,
         solver: &BoundarySolver,
         k: usize,
-    ) -> Result<std::rc::Rc<Border>, SolveError> {
+    ) -> Result<std::sync::Arc<Border>, SolveError> {
         if let Some((_, b)) = self.borders.iter().find(|(j, _)| *j == k) {
             return Ok(b.clone());
         }
-        let b = std::rc::Rc::new(solver.border(k)?);
+        let b = std::sync::Arc::new(solver.border(k)?);
         self.borders.push((k, b.clone()));
         Ok(b)
     }
@@ -430,6 +460,7 @@ impl<'f> Tracer<'f> {
             ),
             iterations: s.point.iterations,
             eigen_residual: s.point.eigen_residual,
+            fold: false,
             state: x.clone(),
             vector: s.point.vector.clone(),
         })
@@ -569,15 +600,32 @@ impl<'f> Tracer<'f> {
             if secant.1 * tangent.1 < 0.0 {
                 onset = !onset;
                 let after = (s.parameter, s.point.speed, s.point.frequency);
-                folds.push(match points.len() {
+                let estimate = match points.len() {
                     1 => Fold {
                         parameter: 0.5 * (last.parameter + after.0),
                         speed: 0.5 * (last.speed + after.1),
                         frequency: 0.5 * (last.frequency + after.2),
                         maximum: tangent.1 > 0.0,
+                        refined: false,
                     },
                     n => estimate_fold(&points[n - 2], &last, after, self),
-                });
+                };
+                let (fold, at_fold) = self.refine_fold(kind, &last, estimate);
+                folds.push(fold);
+                // The fold is a point of the curve: without it the segments stop short of it
+                // and a parameter value between the last point and the fold has no boundary.
+                if let Some(mut f) = at_fold.and_then(|f| self.curve_point(&f, last.onset).ok()) {
+                    f.fold = true;
+                    let between = |a: f64, b: f64| (a.min(b)..=a.max(b)).contains(&f.speed);
+                    let n = points.len();
+                    if between(last.speed, s.point.speed) {
+                        points.push(f);
+                    } else if n >= 2 && between(points[n - 2].speed, last.speed) {
+                        // The curve turned before the last point: that one is past the fold.
+                        points.insert(n - 1, f);
+                        points[n].onset = onset;
+                    }
+                }
             }
             let iterations = s.point.iterations;
             match self.curve_point(&s, onset) {
@@ -607,6 +655,71 @@ impl<'f> Tracer<'f> {
         };
         points.remove(0);
         (points, folds, end)
+    }
+
+    /// The fold located exactly: near it q is a smooth function of U (the curve solved with the
+    /// speed fixed, a row transversal to the curve there), and the fold is the extremum of
+    /// q(U), found by parabolic steps from central differences. The estimate if that fails.
+    fn refine_fold(
+        &mut self,
+        kind: InstabilityKind,
+        near: &CurvePoint,
+        estimate: Fold,
+    ) -> (Fold, Option<Solved>) {
+        let mut q_at = |u: f64| -> Option<Solved> {
+            let it = Iterate {
+                x: near.state.clone(),
+                speed: u,
+                omega: near.frequency,
+                phi: near.vector.clone(),
+            };
+            self.correct(kind, it, near.parameter, Row::fixed_speed(u))
+                .ok()
+        };
+        let floor = 1e-4 * estimate.speed;
+        let mut u = estimate.speed;
+        let mut d = (estimate.speed - near.speed).abs().max(10.0 * floor);
+        let mut failures = 0;
+        for _ in 0..10 {
+            let (Some(m), Some(c), Some(p)) = (q_at(u - d), q_at(u), q_at(u + d)) else {
+                // Sharply curved (a narrow range closing): closer.
+                failures += 1;
+                if failures > 4 || d <= floor {
+                    return (estimate, None);
+                }
+                d = (0.25 * d).max(floor);
+                continue;
+            };
+            let (qm, q0, qp) = (m.parameter, c.parameter, p.parameter);
+            let curvature = (qp - 2.0 * q0 + qm) / (d * d);
+            let slope = (qp - qm) / (2.0 * d);
+            if curvature == 0.0 || !curvature.is_finite() {
+                return (estimate, None);
+            }
+            let step = (-slope / curvature).clamp(-2.0 * d, 2.0 * d);
+            u += step;
+            if step.abs() <= 1e-9 * u && d <= floor * 1.0001 {
+                break;
+            }
+            d = step.abs().max(floor);
+        }
+        match q_at(u) {
+            // Where the curve really turns the refined point is an extremum of q; if it
+            // moved far from the estimate it belongs to something else.
+            Some(s)
+                if self.distance((s.parameter, u), (estimate.parameter, estimate.speed)) <= 0.1 =>
+            {
+                let fold = Fold {
+                    parameter: s.parameter,
+                    speed: u,
+                    frequency: s.point.frequency,
+                    maximum: estimate.maximum,
+                    refined: true,
+                };
+                (fold, Some(s))
+            }
+            _ => (estimate, None),
+        }
     }
 
     /// The predicted iterate a scaled distance `ds` beyond the last point (secant extrapolation
@@ -744,7 +857,13 @@ impl<'f> Tracer<'f> {
                 (ulo - slack..=uhi + slack).contains(&s.point.speed)
                     && (wlo - slack_w..=whi + slack_w).contains(&s.point.frequency)
             };
-            let onset = if t < 0.5 { p.onset } else { r.onset };
+            // A fold end of a segment carries the label of the curve before it.
+            let onset = match (p.fold, r.fold) {
+                (true, false) => r.onset,
+                (false, true) => p.onset,
+                _ if t < 0.5 => p.onset,
+                _ => r.onset,
+            };
             let mut found = None;
             let mut why = String::new();
             for start in [Some(t), Some(0.0), Some(1.0), None] {
@@ -878,6 +997,7 @@ fn estimate_fold(
         speed: eval(u),
         frequency: eval(w),
         maximum: alpha < 0.0,
+        refined: false,
     }
 }
 
@@ -903,12 +1023,26 @@ pub fn boundary_curves(
         out.sweeps.push(record);
         seeds
     };
-    pending.extend(sweep_at(&tracer, a, "range start".into(), &mut out));
-    pending.extend(sweep_at(&tracer, b, "range end".into(), &mut out));
+    // The first seeding sweeps (the range's ends and the interior ones), in parallel.
+    let mut first: Vec<(f64, String)> = vec![(a, "range start".into()), (b, "range end".into())];
     let interior = params.interior_sweeps;
-    for i in 1..=interior {
-        let q = a + (b - a) * i as f64 / (interior + 1) as f64;
-        pending.extend(sweep_at(&tracer, q, "interior".into(), &mut out));
+    first.extend((1..=interior).map(|i| {
+        (
+            a + (b - a) * i as f64 / (interior + 1) as f64,
+            "interior".to_string(),
+        )
+    }));
+    let swept: Vec<(SeedSweep, Vec<Seed>)> = {
+        use rayon::prelude::*;
+        let tracer = &tracer;
+        first
+            .into_par_iter()
+            .map(|(q, reason)| tracer.seeds_at(q, reason))
+            .collect()
+    };
+    for (record, seeds) in swept {
+        out.sweeps.push(record);
+        pending.extend(seeds);
     }
     let mut swept_folds = 0;
     while let Some(seed) = pending.pop_front() {
