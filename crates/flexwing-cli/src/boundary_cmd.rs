@@ -311,9 +311,18 @@ pub fn report(param: &str, curves: &BoundaryCurves, at: &Samples) -> String {
                         )
                     })
                     .collect();
+                // Unstable from the bottom of the window: the lowest boundary is an offset.
+                let unstable_below = b.first().is_some_and(|p| !p.onset);
                 vec![
                     format!("{q:.4}"),
-                    low.map_or("none in the window".into(), |p| format!("{:.6}", p.speed)),
+                    match (low, unstable_below) {
+                        (_, true) => format!(
+                            "UNSTABLE below {:.6} (the lowest boundary is an offset)",
+                            b[0].speed
+                        ),
+                        (Some(p), false) => format!("{:.6}", p.speed),
+                        (None, false) => "none in the window".into(),
+                    },
                     low.map_or("-".into(), |p| format!("{:.5}", p.frequency)),
                     all.join(", "),
                 ]
@@ -332,8 +341,13 @@ pub fn report(param: &str, curves: &BoundaryCurves, at: &Samples) -> String {
     ));
     for s in &curves.sweeps {
         for (u, e) in &s.failures {
+            let at = if u.is_nan() {
+                String::new()
+            } else {
+                format!(" at {u} m/s")
+            };
             text.push_str(&format!(
-                "warning: the seeding sweep at {param} = {} ({}) failed at {u} m/s: {e}\n",
+                "warning: the seeding sweep at {param} = {} ({}) failed{at}: {e}\n",
                 s.parameter, s.reason
             ));
         }
@@ -342,6 +356,17 @@ pub fn report(param: &str, curves: &BoundaryCurves, at: &Samples) -> String {
                 "warning: the crossing near {u:.3} m/s of the sweep at {param} = {} seeds no \
                  curve: {e}\n",
                 s.parameter
+            ));
+        }
+    }
+    for n in &curves.notes {
+        text.push_str(&format!("warning: {n}\n"));
+    }
+    for (i, c) in curves.curves.iter().enumerate() {
+        for (from, to) in &c.gaps {
+            text.push_str(&format!(
+                "warning: curve {i} may go on in {param} {from}..{to}: the boundaries there are \
+                 unknown\n"
             ));
         }
     }

@@ -96,6 +96,14 @@ fn fig2_curve_through_the_jump_matches_the_sweeps() {
             "{alpha} deg: curve {ours}, sweeps {speed}"
         );
     }
+    // The nonlinear divergence at 0 deg (37.84 m/s) is a turning point of the steady state
+    // that the corrector cannot continue: between it and the sweep that checked beyond it the
+    // boundaries are unknown, an error, not an answer without it.
+    let unknown = curves.at(&family, &SystemOptions::default(), &params, 0.05);
+    assert!(
+        matches!(&unknown, Err(SolveError::Eigen(m)) if m.contains("unknown")),
+        "{unknown:?}"
+    );
     // The flutter range closes between 5.5 deg (a sweep still finds 19.00-19.09 m/s there)
     // and 5.75 deg (none below 37 m/s).
     assert!(lowest_onset(&curves, &params, 5.5).unwrap() < 19.1);
@@ -146,6 +154,35 @@ fn fig2_curve_through_the_jump_matches_the_sweeps() {
             assert!(c.points.iter().all(|p| p.eigen_residual < 1e-10));
         }
     }
+}
+
+#[test]
+fn a_fold_sharper_than_the_smallest_step_is_turned() {
+    // From 5 deg the narrow flutter range (19.45-19.89 m/s) closes at 5.526 deg, where the
+    // fold's radius in the scaled plane is about 2e-6, below the smallest step (1e-5): the
+    // curve must turn there (located with the speed fixed), as one curve.
+    let params = fig2_params((5.0, 5.6));
+    let family = gravity_wing_family();
+    let curves = boundary_curves(&family, &SystemOptions::default(), &params).unwrap();
+    let low: Vec<_> = curves
+        .curves
+        .iter()
+        .filter(|c| c.points.iter().any(|p| p.speed < 25.0))
+        .collect();
+    assert_eq!(low.len(), 1, "{:?}", curves.curves);
+    assert_eq!(low[0].folds.len(), 1);
+    let fold = low[0].folds[0];
+    assert!(fold.refined && fold.maximum, "{fold:?}");
+    // The fold of the 0-6 deg curve (fig2 test), found from the other side.
+    assert!((fold.parameter - 5.525_986_5).abs() < 1e-6, "{fold:?}");
+    // 5.4 deg: the onset and the offset of the narrow range and the onset at 38 m/s, once each.
+    let at = curves
+        .at(&family, &SystemOptions::default(), &params, 5.4)
+        .unwrap();
+    let speeds: Vec<(bool, f64)> = at.iter().map(|b| (b.onset, b.speed)).collect();
+    assert_eq!(speeds.len(), 3, "{speeds:?}");
+    assert!(speeds[0].0 && !speeds[1].0 && speeds[2].0, "{speeds:?}");
+    assert!(speeds[1].1 - speeds[0].1 < 0.25, "{speeds:?}");
 }
 
 #[test]

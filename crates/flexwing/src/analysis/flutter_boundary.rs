@@ -158,6 +158,10 @@ pub struct Curve {
     pub folds: Vec<Fold>,
     /// How each end of the curve ends (first point, last point).
     pub ends: (CurveEnd, CurveEnd),
+    /// Parameter intervals (from, to) past an end that failed, up to the sweep that checked
+    /// beyond it (or the range's end): the curve may go on there, so the boundaries there are
+    /// unknown.
+    pub gaps: Vec<(f64, f64)>,
 }
 
 /// A sweep that seeded curves.
@@ -186,6 +190,8 @@ pub struct BoundaryCurves {
     pub curves: Vec<Curve>,
     /// The sweeps that seeded them.
     pub sweeps: Vec<SeedSweep>,
+    /// What else went wrong (a seed that could not start a curve).
+    pub notes: Vec<String>,
 }
 
 /// A boundary at one parameter value, solved on a curve.
@@ -481,14 +487,55 @@ impl<'f> Tracer<'f> {
         })()
         .unwrap_or(0.0);
         let du = slope * self.scale_q / self.scale_u;
-        let norm = (1.0 + du * du).sqrt();
         let du = if du.is_finite() { du } else { 0.0 };
+        let norm = (1.0 + du * du).sqrt();
         (direction * du / norm, direction / norm)
     }
 
     /// Scaled distance between two points of the (q, U) plane.
     fn distance(&self, a: (f64, f64), b: (f64, f64)) -> f64 {
         (((a.0 - b.0) / self.scale_q).powi(2) + ((a.1 - b.1) / self.scale_u).powi(2)).sqrt()
+    }
+
+    /// Scaled distance from a point to a segment of the (q, U) plane.
+    fn distance_to_segment(&self, p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+        let scale = |v: (f64, f64)| (v.0 / self.scale_q, v.1 / self.scale_u);
+        let (p, a, b) = (scale(p), scale(a), scale(b));
+        let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+        let len2 = dx * dx + dy * dy;
+        let t = if len2 > 0.0 {
+            (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        ((p.0 - a.0 - t * dx).powi(2) + (p.1 - a.1 - t * dy).powi(2)).sqrt()
+    }
+
+    /// A fold just ahead of `last` that the arclength steps could not turn: located with the
+    /// speed fixed ([`Tracer::refine_fold`]), and only if it lies ahead in q.
+    fn fold_rescue(
+        &mut self,
+        kind: InstabilityKind,
+        last: &CurvePoint,
+        tangent: (f64, f64),
+    ) -> Option<(Fold, CurvePoint)> {
+        let estimate = Fold {
+            parameter: last.parameter,
+            speed: last.speed,
+            frequency: last.frequency,
+            maximum: tangent.1 > 0.0,
+            refined: false,
+        };
+        let (fold, at) = self.refine_fold(kind, last, estimate, self.params.max_step);
+        let at = at?;
+        let ahead = (fold.parameter - last.parameter) * tangent.1 >= 0.0;
+        // Heading to larger q, the curve can only turn at a maximum of q.
+        let turns = fold.maximum == (tangent.1 > 0.0);
+        if !(fold.refined && ahead && turns) {
+            return None;
+        }
+        let point = self.curve_point(&at, last.onset).ok()?;
+        Some((fold, point))
     }
 
     /// Follow the curve through a seed in one direction of q; the points after the seed.
@@ -512,8 +559,11 @@ impl<'f> Tracer<'f> {
         let mut points = vec![first];
         let mut folds = Vec::new();
         let mut tangent = self.seed_tangent(seed, direction);
+        let first_tangent = tangent;
         let mut ds = self.params.step;
         let mut last_error = String::new();
+        // One fold rescue per stall (reset by every accepted step).
+        let mut rescued = false;
         let end = loop {
             if points.len() > self.params.max_points {
                 break CurveEnd::PointBudget;
@@ -569,7 +619,9 @@ impl<'f> Tracer<'f> {
                 let d = self.distance((last.parameter, last.speed), (s.parameter, s.point.speed));
                 let expected = ds * fraction;
                 // A corrector that lands far from its prediction jumped to another curve.
-                let ok = d <= 2.0 * expected + 1e-12 && d >= 0.1 * expected;
+                let jump = (s.point.frequency - last.frequency).abs();
+                let continuous = jump <= 0.1 * last.frequency.max(1.0);
+                let ok = d <= 2.0 * expected + 1e-12 && d >= 0.1 * expected && continuous;
                 if !ok {
                     last_error = format!(
                         "the corrector converged {:.2}x the step away from its prediction (another \
@@ -581,6 +633,24 @@ impl<'f> Tracer<'f> {
             });
             let Some(s) = accepted else {
                 ds *= 0.5;
+                if ds < self.params.min_step && !rescued {
+                    // A fold sharper than the smallest step (a narrow range closing): locate it
+                    // with the speed fixed and step past it along U.
+                    rescued = true;
+                    if let Some(f) = self.fold_rescue(kind, &last, tangent) {
+                        let mut point = f.1;
+                        point.fold = true;
+                        // The label after the turn (the fold point carries it here, the
+                        // segments next to it take their other end's).
+                        point.onset = !last.onset;
+                        let sign_u = if tangent.0 < 0.0 { -1.0 } else { 1.0 };
+                        folds.push(f.0);
+                        points.push(point);
+                        tangent = (sign_u, 0.0);
+                        ds = (10.0 * self.params.min_step).min(self.params.step);
+                        continue;
+                    }
+                }
                 if ds < self.params.min_step {
                     break CurveEnd::Failed(format!(
                         "the curve cannot be continued beyond q = {:.6}, U = {:.6} m/s (the \
@@ -589,6 +659,48 @@ impl<'f> Tracer<'f> {
                     ));
                 }
                 continue;
+            };
+            rescued = false;
+            // A point past an edge (the corrector moved across it): land on that edge.
+            let s = if landing.is_none() {
+                let edge = if s.parameter > b {
+                    Some((Row::fixed_parameter(b), CurveEnd::ParameterRange))
+                } else if s.parameter < a {
+                    Some((Row::fixed_parameter(a), CurveEnd::ParameterRange))
+                } else if s.point.speed > self.window.1 {
+                    Some((Row::fixed_speed(self.window.1), CurveEnd::SpeedWindow))
+                } else if s.point.speed < self.window.0 {
+                    Some((Row::fixed_speed(self.window.0), CurveEnd::SpeedWindow))
+                } else {
+                    None
+                };
+                match edge {
+                    None => s,
+                    Some((row, end)) => {
+                        let it = self.predict(&points, ds * fraction, up);
+                        match self.correct(kind, it, qp, row) {
+                            Ok(landed) => {
+                                landing = Some((row, end));
+                                landed
+                            }
+                            Err(e) => {
+                                last_error = e.to_string();
+                                ds *= 0.5;
+                                if ds < self.params.min_step {
+                                    break CurveEnd::Failed(format!(
+                                        "the curve crosses the edge of the range or window \
+                                         after q = {:.6}, U = {:.6} m/s and could not be \
+                                         landed on it: {last_error}",
+                                        last.parameter, last.speed
+                                    ));
+                                }
+                                continue;
+                            }
+                        }
+                    }
+                }
+            } else {
+                s
             };
             // The secant is the next tangent; a change of sign of its q-component is a fold.
             let d = self.distance((last.parameter, last.speed), (s.parameter, s.point.speed));
@@ -610,7 +722,14 @@ impl<'f> Tracer<'f> {
                     },
                     n => estimate_fold(&points[n - 2], &last, after, self),
                 };
-                let (fold, at_fold) = self.refine_fold(kind, &last, estimate);
+                let span = self.distance((last.parameter, last.speed), (after.0, after.1))
+                    + points.len().checked_sub(2).map_or(0.0, |i| {
+                        self.distance(
+                            (points[i].parameter, points[i].speed),
+                            (last.parameter, last.speed),
+                        )
+                    });
+                let (fold, at_fold) = self.refine_fold(kind, &last, estimate, 2.0 * span);
                 folds.push(fold);
                 // The fold is a point of the curve: without it the segments stop short of it
                 // and a parameter value between the last point and the fold has no boundary.
@@ -636,11 +755,18 @@ impl<'f> Tracer<'f> {
             if let Some((_, end)) = landing {
                 break end;
             }
-            if points.len() > 3 && {
-                let p0 = &points[0];
-                self.distance((p0.parameter, p0.speed), (s.parameter, s.point.speed)) < 0.5 * ds
-            } {
-                break CurveEnd::Closed;
+            // Closed: the last step passed the first point, with its label, heading its way.
+            if points.len() > 3 {
+                let (p0, n) = (&points[0], points.len());
+                let from = (points[n - 2].parameter, points[n - 2].speed);
+                let to = (s.parameter, s.point.speed);
+                let gap = self.distance_to_segment((p0.parameter, p0.speed), from, to);
+                if gap < 0.25 * self.distance(from, to) + 1e-9
+                    && p0.onset == onset
+                    && secant.0 * first_tangent.0 + secant.1 * first_tangent.1 > 0.0
+                {
+                    break CurveEnd::Closed;
+                }
             }
             if kind == InstabilityKind::Flutter && s.point.frequency < 1e-3 {
                 break CurveEnd::ZeroFrequency;
@@ -665,6 +791,7 @@ impl<'f> Tracer<'f> {
         kind: InstabilityKind,
         near: &CurvePoint,
         estimate: Fold,
+        max_move: f64,
     ) -> (Fold, Option<Solved>) {
         let mut q_at = |u: f64| -> Option<Solved> {
             let it = Iterate {
@@ -680,6 +807,8 @@ impl<'f> Tracer<'f> {
         let mut u = estimate.speed;
         let mut d = (estimate.speed - near.speed).abs().max(10.0 * floor);
         let mut failures = 0;
+        let mut converged = false;
+        let mut curvature_sign = 0.0f64;
         for _ in 0..10 {
             let (Some(m), Some(c), Some(p)) = (q_at(u - d), q_at(u), q_at(u + d)) else {
                 // Sharply curved (a narrow range closing): closer.
@@ -696,24 +825,31 @@ impl<'f> Tracer<'f> {
             if curvature == 0.0 || !curvature.is_finite() {
                 return (estimate, None);
             }
+            curvature_sign = curvature.signum();
             let step = (-slope / curvature).clamp(-2.0 * d, 2.0 * d);
             u += step;
             if step.abs() <= 1e-9 * u && d <= floor * 1.0001 {
+                converged = true;
                 break;
             }
             d = step.abs().max(floor);
+        }
+        if !converged {
+            return (estimate, None);
         }
         match q_at(u) {
             // Where the curve really turns the refined point is an extremum of q; if it
             // moved far from the estimate it belongs to something else.
             Some(s)
-                if self.distance((s.parameter, u), (estimate.parameter, estimate.speed)) <= 0.1 =>
+                if self.distance((s.parameter, u), (estimate.parameter, estimate.speed))
+                    <= max_move =>
             {
                 let fold = Fold {
                     parameter: s.parameter,
                     speed: u,
                     frequency: s.point.frequency,
-                    maximum: estimate.maximum,
+                    // q(U) is concave at a maximum of q.
+                    maximum: curvature_sign < 0.0,
                     refined: true,
                 };
                 (fold, Some(s))
@@ -1016,6 +1152,7 @@ pub fn boundary_curves(
         speed_window: tracer.window,
         curves: Vec::new(),
         sweeps: Vec::new(),
+        notes: Vec::new(),
     };
     let mut pending: std::collections::VecDeque<Seed> = Default::default();
     let sweep_at = |tracer: &Tracer, q: f64, reason: String, out: &mut BoundaryCurves| {
@@ -1058,7 +1195,15 @@ pub fn boundary_curves(
             seed.onset,
         ) {
             Ok(p) => p,
-            Err(_) => continue,
+            Err(e) => {
+                out.notes.push(format!(
+                    "the {} at {:.6} m/s, q = {}, seeds no curve: {e}",
+                    crate::flutter_point::kind_name(seed.point.kind),
+                    seed.point.speed,
+                    seed.parameter
+                ));
+                continue;
+            }
         };
         let at_edge = |q: f64, dir: f64| (dir < 0.0 && q <= a) || (dir > 0.0 && q >= b);
         let (fwd, fwd_folds, fwd_end) = if at_edge(seed.parameter, 1.0) {
@@ -1078,12 +1223,56 @@ pub fn boundary_curves(
         points.extend(fwd);
         let mut folds: Vec<Fold> = back_folds.into_iter().rev().collect();
         folds.extend(fwd_folds);
+        // Past an end that failed the curve may go on: a sweep a little farther seeds what is
+        // there, and the boundaries in between are unknown.
+        let unfinished = |e: &CurveEnd| matches!(e, CurveEnd::Failed(_) | CurveEnd::PointBudget);
+        let mut gaps = Vec::new();
+        let n = points.len();
+        let ends = [
+            (
+                &back_end,
+                &points[0],
+                if n > 1 {
+                    (points[0].parameter - points[1].parameter).signum()
+                } else {
+                    -1.0
+                },
+            ),
+            (
+                &fwd_end,
+                &points[n - 1],
+                if n > 1 {
+                    (points[n - 1].parameter - points[n - 2].parameter).signum()
+                } else {
+                    1.0
+                },
+            ),
+        ];
+        let mut checks = Vec::new();
+        for (end, p, heading) in ends {
+            if !unfinished(end) || heading == 0.0 {
+                continue;
+            }
+            let check = p.parameter + heading * 0.02 * (b - a);
+            if check > a && check < b {
+                gaps.push((p.parameter.min(check), p.parameter.max(check)));
+                checks.push((check, p.parameter, p.speed));
+            } else {
+                let edge = if heading > 0.0 { b } else { a };
+                gaps.push((p.parameter.min(edge), p.parameter.max(edge)));
+            }
+        }
         out.curves.push(Curve {
             kind,
             points,
             folds,
             ends: (back_end, fwd_end),
+            gaps,
         });
+        for (check, q, u) in checks {
+            let reason = format!("beyond the failed end of a curve at q = {q:.4} ({u:.3} m/s)");
+            pending.extend(sweep_at(&tracer, check, reason, &mut out));
+        }
         if params.fold_sweeps {
             let new_folds: Vec<Fold> = out
                 .curves
@@ -1119,8 +1308,30 @@ impl BoundaryCurves {
         q: f64,
     ) -> Result<Vec<BoundaryAt>, SolveError> {
         let mut tracer = Tracer::new(family, options, params)?;
-        let mut out = Vec::new();
+        let mut out: Vec<BoundaryAt> = Vec::new();
         for (i, c) in self.curves.iter().enumerate() {
+            if let Some((from, to)) = c.gaps.iter().find(|(f, t)| q > *f && q < *t) {
+                return Err(SolveError::Eigen(format!(
+                    "the boundaries at q = {q} are unknown: curve {i} ({}) could not be \
+                     continued across {from}..{to}",
+                    crate::flutter_point::kind_name(c.kind)
+                )));
+            }
+            // A curve of its seed alone.
+            if let [p] = c.points.as_slice() {
+                if (p.parameter - q).abs() <= 1e-12 * tracer.scale_q.max(q.abs()) {
+                    out.push(BoundaryAt {
+                        curve: i,
+                        kind: c.kind,
+                        onset: p.onset,
+                        speed: p.speed,
+                        frequency: p.frequency,
+                        tip_u3: p.tip_u3,
+                        element_u3: p.element_u3,
+                    });
+                }
+                continue;
+            }
             for solved in tracer.solve_on(c, q) {
                 let (onset, s) = solved?;
                 let p = tracer.curve_point(&s, onset)?;
@@ -1136,6 +1347,12 @@ impl BoundaryCurves {
             }
         }
         out.sort_by(|a, b| a.speed.total_cmp(&b.speed));
+        // Two curves that are one (a seed traced again where a curve had failed before it).
+        out.dedup_by(|b, a| {
+            a.kind == b.kind
+                && (a.speed - b.speed).abs() <= 1e-7 * a.speed
+                && (a.frequency - b.frequency).abs() <= 1e-6 * a.frequency.max(1.0)
+        });
         Ok(out)
     }
 }

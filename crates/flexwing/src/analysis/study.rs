@@ -312,8 +312,13 @@ pub fn lowest_onsets_on_curves(
     let mut problems = Vec::new();
     for s in &curves.sweeps {
         for (u, e) in &s.failures {
+            let at = if u.is_nan() {
+                String::new()
+            } else {
+                format!(" at {u} m/s")
+            };
             problems.push(format!(
-                "seeding sweep at {} ({}): {u} m/s failed: {e}",
+                "seeding sweep at {} ({}) failed{at}: {e}",
                 s.parameter, s.reason
             ));
         }
@@ -335,9 +340,18 @@ pub fn lowest_onsets_on_curves(
             }
         }
     }
+    problems.extend(curves.notes.iter().cloned());
     let onsets = samples
         .iter()
         .map(|&q| match curves.at(family, options, params, q) {
+            Ok(at) if at.first().is_some_and(|b| !b.onset) => {
+                problems.push(format!(
+                    "at {q}: unstable from the bottom of the speed window (the lowest boundary, \
+                     {:.4} m/s, is an offset)",
+                    at[0].speed
+                ));
+                None
+            }
             Ok(at) => at
                 .iter()
                 .filter(|b| b.onset && b.kind == InstabilityKind::Flutter)
