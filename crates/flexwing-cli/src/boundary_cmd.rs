@@ -240,13 +240,7 @@ pub fn report(param: &str, curves: &BoundaryCurves, at: &Samples) -> String {
         &["curve", "kind", "points", "first", "last", "folds", "ends"],
         &rows,
     ));
-    for (i, c) in curves.curves.iter().enumerate() {
-        for end in [&c.ends.0, &c.ends.1] {
-            if let CurveEnd::Failed(why) = end {
-                text.push_str(&format!("curve {i} ends early: {why}\n"));
-            }
-        }
-    }
+
     let folds: Vec<Vec<String>> = curves
         .curves
         .iter()
@@ -339,36 +333,8 @@ pub fn report(param: &str, curves: &BoundaryCurves, at: &Samples) -> String {
         ],
         &rows,
     ));
-    for s in &curves.sweeps {
-        for (u, e) in &s.failures {
-            let at = if u.is_nan() {
-                String::new()
-            } else {
-                format!(" at {u} m/s")
-            };
-            text.push_str(&format!(
-                "warning: the seeding sweep at {param} = {} ({}) failed{at}: {e}\n",
-                s.parameter, s.reason
-            ));
-        }
-        for (u, e) in &s.unsolved {
-            text.push_str(&format!(
-                "warning: the crossing near {u:.3} m/s of the sweep at {param} = {} seeds no \
-                 curve: {e}\n",
-                s.parameter
-            ));
-        }
-    }
-    for n in &curves.notes {
-        text.push_str(&format!("warning: {n}\n"));
-    }
-    for (i, c) in curves.curves.iter().enumerate() {
-        for (from, to) in &c.gaps {
-            text.push_str(&format!(
-                "warning: curve {i} may go on in {param} {from}..{to}: the boundaries there are \
-                 unknown\n"
-            ));
-        }
+    for w in curves.warnings() {
+        text.push_str(&format!("warning ({param} = q): {w}\n"));
     }
     text.push_str(&format!(
         "\nseeds: {} sweeps (both ends of the range, beyond every fold, and any \

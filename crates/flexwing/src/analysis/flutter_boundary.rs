@@ -1297,6 +1297,52 @@ pub fn boundary_curves(
 }
 
 impl BoundaryCurves {
+    /// What went wrong, one line each: seeding sweeps or speeds that failed, crossings that
+    /// seed no curve, curves that end early (and the parameter intervals left unknown), seeds
+    /// that start no curve.
+    pub fn warnings(&self) -> Vec<String> {
+        self.warnings_of(|_| true)
+    }
+
+    /// [`BoundaryCurves::warnings`], of the curves `keep` selects only (the sweeps' and the
+    /// seeds' all the same).
+    pub fn warnings_of(&self, keep: impl Fn(&Curve) -> bool) -> Vec<String> {
+        let mut out = Vec::new();
+        for s in &self.sweeps {
+            for (u, e) in &s.failures {
+                let at = if u.is_nan() {
+                    String::new()
+                } else {
+                    format!(" at {u} m/s")
+                };
+                out.push(format!(
+                    "the seeding sweep at q = {} ({}) failed{at}: {e}",
+                    s.parameter, s.reason
+                ));
+            }
+            for (u, e) in &s.unsolved {
+                out.push(format!(
+                    "the crossing near {u:.3} m/s of the sweep at q = {} seeds no curve: {e}",
+                    s.parameter
+                ));
+            }
+        }
+        for (i, c) in self.curves.iter().enumerate().filter(|(_, c)| keep(c)) {
+            for end in [&c.ends.0, &c.ends.1] {
+                if let CurveEnd::Failed(why) = end {
+                    out.push(format!("curve {i} ends early: {why}"));
+                }
+            }
+            for (from, to) in &c.gaps {
+                out.push(format!(
+                    "curve {i} may go on in q = {from}..{to}: the boundaries there are unknown"
+                ));
+            }
+        }
+        out.extend(self.notes.iter().cloned());
+        out
+    }
+
     /// Every boundary at parameter `q`, solved on the curves (the points from the curves'
     /// segments that span q, converged at q exactly), sorted by speed. Needs the family the
     /// curves were computed with.

@@ -307,40 +307,11 @@ pub fn lowest_onsets_on_curves(
     params: &crate::flutter_boundary::CurveParams,
     samples: &[f64],
 ) -> Result<OnsetsOnCurves, SolveError> {
-    use crate::flutter_boundary::{boundary_curves, CurveEnd};
-    let curves = boundary_curves(family, options, params)?;
-    let mut problems = Vec::new();
-    for s in &curves.sweeps {
-        for (u, e) in &s.failures {
-            let at = if u.is_nan() {
-                String::new()
-            } else {
-                format!(" at {u} m/s")
-            };
-            problems.push(format!(
-                "seeding sweep at {} ({}) failed{at}: {e}",
-                s.parameter, s.reason
-            ));
-        }
-        for (u, e) in &s.unsolved {
-            problems.push(format!(
-                "seeding sweep at {}: the crossing near {u:.3} m/s seeds no curve: {e}",
-                s.parameter
-            ));
-        }
-    }
-    for (i, c) in curves.curves.iter().enumerate() {
-        for end in [&c.ends.0, &c.ends.1] {
-            // A divergence curve that stops at its seed (the nonlinear steady state turns
-            // there) says so but is not a flutter problem.
-            if let CurveEnd::Failed(why) = end {
-                if c.kind == InstabilityKind::Flutter {
-                    problems.push(format!("flutter curve {i}: {why}"));
-                }
-            }
-        }
-    }
-    problems.extend(curves.notes.iter().cloned());
+    let curves = crate::flutter_boundary::boundary_curves(family, options, params)?;
+    // A divergence curve that stops at its seed (the nonlinear steady state turns there) is
+    // not a problem of the flutter onsets unless a sample falls where it leaves the answer
+    // unknown (then that sample fails).
+    let mut problems = curves.warnings_of(|c| c.kind == InstabilityKind::Flutter);
     let onsets = samples
         .iter()
         .map(|&q| match curves.at(family, options, params, q) {
