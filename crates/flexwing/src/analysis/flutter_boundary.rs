@@ -33,6 +33,22 @@ use crate::system::{System, SystemOptions};
 /// `Sync`: the seeding sweeps at the ends of the range run in parallel.
 pub type Family<'f> = dyn Fn(f64) -> Result<Model, SolveError> + Sync + 'f;
 
+/// The smallest modal assurance criterion between the eigenvectors of consecutive curve points
+/// (a step to another root of the pencil has a far smaller one).
+const MIN_STEP_MAC: f64 = 0.5;
+
+/// Modal assurance criterion |aᴴb|² / (|a|² |b|²) of two vectors of the state space.
+fn mac(a: &[Complex64], b: &[Complex64]) -> f64 {
+    let ab: Complex64 = a.iter().zip(b).map(|(x, y)| x.conj() * y).sum();
+    let aa: f64 = a.iter().map(|x| x.norm_sqr()).sum();
+    let bb: f64 = b.iter().map(|x| x.norm_sqr()).sum();
+    if aa > 0.0 && bb > 0.0 {
+        ab.norm_sqr() / (aa * bb)
+    } else {
+        0.0
+    }
+}
+
 /// Systems a tracer keeps (the three of a corrector iteration, and those of the point before).
 const SYSTEM_CACHE: usize = 6;
 
@@ -620,7 +636,9 @@ impl<'f> Tracer<'f> {
                 let expected = ds * fraction;
                 // A corrector that lands far from its prediction jumped to another curve.
                 let jump = (s.point.frequency - last.frequency).abs();
-                let continuous = jump <= 0.1 * last.frequency.max(1.0);
+                // The same root: no jump in frequency, and the same mode shape (MAC).
+                let continuous = jump <= 0.1 * last.frequency.max(1.0)
+                    && mac(&last.vector, &s.point.vector) >= MIN_STEP_MAC;
                 let ok = d <= 2.0 * expected + 1e-12 && d >= 0.1 * expected && continuous;
                 if !ok {
                     last_error = format!(
@@ -1155,11 +1173,6 @@ pub fn boundary_curves(
         notes: Vec::new(),
     };
     let mut pending: std::collections::VecDeque<Seed> = Default::default();
-    let sweep_at = |tracer: &Tracer, q: f64, reason: String, out: &mut BoundaryCurves| {
-        let (record, seeds) = tracer.seeds_at(q, reason);
-        out.sweeps.push(record);
-        seeds
-    };
     // The first seeding sweeps (the range's ends and the interior ones), in parallel.
     let mut first: Vec<(f64, String)> = vec![(a, "range start".into()), (b, "range end".into())];
     let interior = params.interior_sweeps;
@@ -1269,10 +1282,16 @@ pub fn boundary_curves(
             ends: (back_end, fwd_end),
             gaps,
         });
-        for (check, q, u) in checks {
-            let reason = format!("beyond the failed end of a curve at q = {q:.4} ({u:.3} m/s)");
-            pending.extend(sweep_at(&tracer, check, reason, &mut out));
-        }
+        // The check sweeps of this curve (beyond its failed ends and its folds), in parallel.
+        let mut jobs: Vec<(f64, String)> = checks
+            .into_iter()
+            .map(|(check, q, u)| {
+                (
+                    check,
+                    format!("beyond the failed end of a curve at q = {q:.4} ({u:.3} m/s)"),
+                )
+            })
+            .collect();
         if params.fold_sweeps {
             let new_folds: Vec<Fold> = out
                 .curves
@@ -1288,9 +1307,20 @@ pub fn boundary_curves(
                         "beyond the fold at q = {:.4} ({:.3} m/s)",
                         f.parameter, f.speed
                     );
-                    pending.extend(sweep_at(&tracer, beyond, reason, &mut out));
+                    jobs.push((beyond, reason));
                 }
             }
+        }
+        let swept: Vec<(SeedSweep, Vec<Seed>)> = {
+            use rayon::prelude::*;
+            let tracer = &tracer;
+            jobs.into_par_iter()
+                .map(|(q, reason)| tracer.seeds_at(q, reason))
+                .collect()
+        };
+        for (record, seeds) in swept {
+            out.sweeps.push(record);
+            pending.extend(seeds);
         }
     }
     Ok(out)
