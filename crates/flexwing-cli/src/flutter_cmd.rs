@@ -176,21 +176,22 @@ fn direct_points(
         ),
         None => (BUILTIN_WING.0.to_string(), BUILTIN_WING.1.to_string()),
     };
+    // --alpha is one more override, before the parameter's: a sensitivity to the root angle
+    // itself perturbs it about --alpha (set after the overrides, it overwrote the perturbation
+    // and the derivative came out zero).
+    let mut base = args.deck.overrides.clone();
+    if let Some(a) = args.alpha {
+        base.push(format!("flight.root_aoa_deg={a:e}"));
+    }
     let system_at = |path: &str, value: f64| -> Result<System> {
-        let mut o = args.deck.overrides.clone();
+        let mut o = base.clone();
         o.push(format!("{path}={value:e}"));
-        let mut deck = deck::read_str(&text, &name, &o)?;
-        if let Some(a) = args.alpha {
-            deck.set_root_aoa_deg(a);
-        }
+        let deck = deck::read_str(&text, &name, &o)?;
         Ok(System::with_options(&deck.to_model()?, options)?)
     };
     let mut values = Vec::new();
     for path in &args.sensitivities {
-        values.push((
-            path.clone(),
-            deck::number_at(&text, &name, &args.deck.overrides, path)?,
-        ));
+        values.push((path.clone(), deck::number_at(&text, &name, &base, path)?));
     }
     let mut out = Vec::new();
     for p in points {

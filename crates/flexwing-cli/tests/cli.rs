@@ -279,6 +279,45 @@ fn flutter_boundary_in_a_stiffness_follows_the_adjoint_slope() {
 }
 
 #[test]
+fn sensitivity_to_the_root_angle_set_by_alpha() {
+    // --alpha 2 used to be applied after the parameter's perturbation, which it overwrote: the
+    // sensitivity to flight.root_aoa_deg came out as 0 at a value of 0. It is dU/dα =
+    // -2.760167 m/s per degree at 2 deg with gravity (the adjoint; tests/flutter_boundary.rs
+    // checks the adjoint against the slope of the boundary curve to 1e-5, and the Fig. 2
+    // sweeps give (U(2.25) - U(1.75)) / 0.5 = -2.770, a secant over 0.5 deg).
+    let dir = temp_dir("alpha-sensitivity");
+    let v = flexwing_json(
+        &[
+            "flutter",
+            "--alpha",
+            "2",
+            "--set",
+            "gravity.enabled=true",
+            "--set",
+            "solver.load_steps=10",
+            "--speeds",
+            "20:32:0.5",
+            "--modes",
+            "5",
+            "--json",
+            "--sensitivities",
+            "flight.root_aoa_deg",
+        ],
+        &dir,
+    );
+    let onset = v["direct"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["boundary"] == "flutter onset")
+        .unwrap();
+    let s = &onset["sensitivities"][0];
+    assert_eq!(s["value"].as_f64(), Some(2.0), "{s}");
+    let d = s["d_speed"].as_f64().unwrap();
+    assert!((d + 2.760167).abs() < 1e-5 * 2.760167, "{d}");
+}
+
+#[test]
 fn bad_speed_range_is_a_clear_error() {
     let dir = temp_dir("speeds");
     let out = flexwing(&["flutter", "--speeds", "0:10:1"], &dir);

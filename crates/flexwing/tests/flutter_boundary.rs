@@ -344,3 +344,59 @@ fn a_family_that_changes_the_mesh_ends_its_curve_with_the_reason() {
         ));
     }
 }
+
+#[test]
+fn the_curve_slope_in_the_root_angle_is_the_adjoint_sensitivity() {
+    // Two independent derivatives of the 2 deg gravity-wing flutter onset with respect to the
+    // root angle: the central difference of two boundaries solved on the curve (±0.001 deg;
+    // truncation ~1e-8 relative) and the adjoint of the direct point (flutter_point, checked
+    // there against Richardson differences of converged points).
+    let params = fig2_params((1.9, 2.1));
+    let family = gravity_wing_family();
+    let curves = boundary_curves(&family, &SystemOptions::default(), &params).unwrap();
+    let onset = |q: f64| {
+        curves
+            .at(&family, &SystemOptions::default(), &params, q)
+            .unwrap()
+            .into_iter()
+            .find(|b| b.onset && b.kind == InstabilityKind::Flutter)
+            .unwrap()
+    };
+    let h = 1e-3;
+    let (lo, hi) = (onset(2.0 - h), onset(2.0 + h));
+    let slope = (
+        (hi.speed - lo.speed) / (2.0 * h),
+        (hi.frequency - lo.frequency) / (2.0 * h),
+    );
+    // The adjoint at 2 deg, from the direct point solved from the curve's boundary there.
+    let system = System::with_options(&family(2.0).unwrap(), &SystemOptions::default()).unwrap();
+    let solver = flexwing::flutter_point::BoundarySolver::new(&system, params.point).unwrap();
+    let at2 = onset(2.0);
+    let guess = solver
+        .guess_at(
+            at2.speed,
+            num_complex::Complex64::new(0.0, at2.frequency),
+            None,
+        )
+        .unwrap();
+    let point = solver.solve(InstabilityKind::Flutter, &guess).unwrap();
+    assert!((point.speed - at2.speed).abs() < 1e-8 * at2.speed);
+    let adjoint = solver.adjoint(&point).unwrap();
+    let dq = 2e-6;
+    let minus =
+        System::with_options(&family(2.0 - dq).unwrap(), &SystemOptions::default()).unwrap();
+    let plus = System::with_options(&family(2.0 + dq).unwrap(), &SystemOptions::default()).unwrap();
+    let sens = solver.sensitivity(&adjoint, &minus, &plus, dq).unwrap();
+    assert!(
+        (sens.speed - slope.0).abs() < 1e-5 * slope.0.abs(),
+        "dU/dalpha: adjoint {} curve {}",
+        sens.speed,
+        slope.0
+    );
+    assert!(
+        (sens.frequency - slope.1).abs() < 1e-5 * slope.1.abs(),
+        "domega/dalpha: adjoint {} curve {}",
+        sens.frequency,
+        slope.1
+    );
+}

@@ -318,3 +318,44 @@ fn linear_flutter_sensitivities_match_differences_of_the_flutter_speed() {
         ],
     );
 }
+
+#[test]
+fn nonlinear_divergence_point_matches_the_refined_sweep() {
+    // The gravity wing at 0 deg diverges at about 37.84 m/s in the nonlinear analysis (a real
+    // root through zero). The direct solve from the sweep's bracket must give the sweep's
+    // crossing refined to 1e-7 m/s, with a root at zero at the answer.
+    let model = wing(&["gravity.enabled=true"]);
+    let sys = system(&model);
+    let r = fine_sweep(&model, false, (30.0, 40.0, 0.5));
+    let c = r
+        .crossings
+        .iter()
+        .find(|c| c.kind == InstabilityKind::Divergence)
+        .unwrap();
+    let solved = flexwing::flutter_point::solve_crossings(&sys, params(false), &r).unwrap();
+    let p = r
+        .crossings
+        .iter()
+        .zip(&solved)
+        .find(|(k, _)| k.kind == InstabilityKind::Divergence)
+        .map(|(_, p)| p.as_ref().unwrap().clone())
+        .unwrap();
+    assert!(
+        (p.speed - c.speed).abs() < 1e-6,
+        "{} vs {}",
+        p.speed,
+        c.speed
+    );
+    assert_eq!(p.frequency, 0.0);
+    assert!(p.eigen_residual < 1e-10, "{}", p.eigen_residual);
+    // Independent: the pencil at the answer has a real root at zero.
+    let inputs = sys.operating_point().at_speed(p.speed);
+    let pencil = Pencil::at_steady_state(&sys, &p.state, &inputs).unwrap();
+    let root = eigen_near(&pencil, Complex64::new(1e-3, 0.0), 3)
+        .unwrap()
+        .into_iter()
+        .map(|e| e.value)
+        .min_by(|a, b| a.norm().total_cmp(&b.norm()))
+        .unwrap();
+    assert!(root.norm() < 1e-7, "{root}");
+}
