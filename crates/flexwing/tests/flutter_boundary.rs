@@ -254,9 +254,9 @@ fn the_direct_offset_of_a_narrow_flutter_range_stays_in_its_bracket() {
 #[test]
 fn tip_load_curves_match_the_sweeps_of_figs_8_and_9() {
     // Figs. 8 and 9: the wing bent by a dead tip load, root AoA 0, no gravity, sweeps of 10-40
-    // m/s. Reference: the lowest flutter onset of the stability sweeps, scripts/reproduce-
+    // m/s, for psi = 0, +0.2 and -0.2. Reference: the lowest flutter onset of the stability sweeps, scripts/reproduce-
     // baseline/fig8_fig9.csv at commit 1233c4f (refined to 0.01 m/s by the sweeps).
-    let cases: [(&str, &[(f64, f64)]); 2] = [
+    let cases: [(&str, &[(f64, f64)]); 3] = [
         (
             "wing.section.psi=0",
             &[
@@ -275,6 +275,16 @@ fn tip_load_curves_match_the_sweeps_of_figs_8_and_9() {
                 (20.0, 27.28022523123997),
                 (30.0, 22.948381245527223),
                 (40.0, 22.918546902205723),
+            ],
+        ),
+        (
+            "wing.section.psi=-0.2",
+            &[
+                (0.0, 31.62149428080343),
+                (10.0, 27.872006352769667),
+                (20.0, 23.47559955128809),
+                (30.0, 22.660085813245956),
+                (40.0, 21.445123457844353),
             ],
         ),
     ];
