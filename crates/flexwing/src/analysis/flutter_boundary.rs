@@ -14,9 +14,16 @@
 //! the speed window and of the parameter range), so the curve is followed through its folds,
 //! where an onset and an offset meet and the instability range closes. A fold is where the
 //! tangent's q-component changes sign; past it the curve is an offset where it was an onset.
-//! Every curve is seeded by a stability sweep: at both ends of the range, and just beyond every
-//! fold (where the lowest boundary may jump to another mode: the sweep fallback). A seed that
-//! lies on a curve already followed is recognised by solving the curve at the seed's q.
+//! Each fold is then located exactly, as the extremum of q(U) with the speed fixed, and becomes
+//! a point of the curve (also where it is sharper than the smallest arclength step).
+//!
+//! Every curve is seeded by a stability sweep: at both ends of the range, just beyond every
+//! fold (where the lowest boundary may jump to another mode: the sweep fallback) and beyond
+//! every end where the corrector failed (the parameter interval in between is then unknown,
+//! and a boundary asked for there is an error). A seed that lies on a curve already followed is
+//! recognised by solving the curve at the seed's q. The boundaries at a given q are solved on
+//! every segment that spans it ([`BoundaryCurves::at`]); a segment that gives none is an error.
+//! Method and findings: docs/theory-notes.md, "Boundary curves".
 
 use num_complex::Complex64;
 
@@ -223,9 +230,9 @@ pub struct BoundaryAt {
     pub speed: f64,
     /// Frequency [rad/s].
     pub frequency: f64,
-    /// Static u3 at the tip node [m].
+    /// Static u3 at the node with the largest displacement [m] (0 in a linear analysis).
     pub tip_u3: f64,
-    /// Static u3 at the centre of the outermost element [m].
+    /// The same at the centre of the element with the largest displacement [m].
     pub element_u3: f64,
 }
 
