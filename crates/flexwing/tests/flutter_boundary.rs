@@ -410,3 +410,42 @@ fn the_curve_slope_in_the_root_angle_is_the_adjoint_sensitivity() {
         slope.1
     );
 }
+
+#[test]
+fn a_parameter_bounded_at_the_range_end_uses_one_sided_differences() {
+    // A family that refuses q > 0.1 (a bound at the end of the range): the curve followed
+    // from q = 0 must land on 0.1 with one-sided differences in q there instead of failing.
+    // At q = 0 the boundary is the linear flutter point of the unmodified wing, 32.19246637
+    // m/s (tests/flutter_point.rs: the sweep refined to 1e-7 m/s; paper Table 3 32.21 m/s).
+    let family = |q: f64| -> Result<Model, SolveError> {
+        if q > 0.1 {
+            return Err(SolveError::BadInput(format!(
+                "psi must be <= 0.1 here, not {q}"
+            )));
+        }
+        Ok(wing(&[&format!("wing.section.psi={q:e}")]))
+    };
+    let mut params = fig2_params((0.0, 0.1));
+    params.sweep.speeds = speeds(25.0, 40.0, 1.0);
+    params.sweep.modes = 4;
+    params.sweep.linear = true;
+    params.point.linear = true;
+    let curves = boundary_curves(&family, &SystemOptions::default(), &params).unwrap();
+    assert!(curves.warnings().is_empty(), "{:?}", curves.warnings());
+    assert!(curves
+        .curves
+        .iter()
+        .all(|c| c.ends == (CurveEnd::ParameterRange, CurveEnd::ParameterRange)));
+    let at0 = curves
+        .at(&family, &SystemOptions::default(), &params, 0.0)
+        .unwrap();
+    let flutter = at0
+        .iter()
+        .find(|b| b.kind == InstabilityKind::Flutter)
+        .unwrap();
+    assert!(
+        (flutter.speed - 32.19246637).abs() < 1e-6,
+        "{}",
+        flutter.speed
+    );
+}

@@ -379,6 +379,23 @@ impl<'f> Tracer<'f> {
         Ok(system)
     }
 
+    /// The systems either side of q for the central differences in q, and the half-distance
+    /// between them: at q ± h, or one-sided (q and q ± h, half-distance h/2) where the deck
+    /// refuses one side (a parameter at a hard bound at the end of the range).
+    fn neighbours(
+        &self,
+        q: f64,
+        at_q: &std::sync::Arc<System>,
+    ) -> Result<(std::sync::Arc<System>, std::sync::Arc<System>, f64), SolveError> {
+        let h = self.parameter_step(q);
+        match (self.system_at(q - h), self.system_at(q + h)) {
+            (Ok(m), Ok(p)) => Ok((m, p, h)),
+            (Err(_), Ok(p)) => Ok((at_q.clone(), p, 0.5 * h)),
+            (Ok(m), Err(_)) => Ok((m, at_q.clone(), 0.5 * h)),
+            (Err(e), Err(_)) => Err(e),
+        }
+    }
+
     fn parameter_step(&self, q: f64) -> f64 {
         self.params.parameter_step * q.abs().max(self.scale_q)
     }
@@ -416,8 +433,7 @@ impl<'f> Tracer<'f> {
         let mut history = Vec::new();
         for iteration in 1..=self.params.point.max_iterations {
             let system = self.system_at(q)?;
-            let h = self.parameter_step(q);
-            let (minus, plus) = (self.system_at(q - h)?, self.system_at(q + h)?);
+            let (minus, plus, h) = self.neighbours(q, &system)?;
             let solver =
                 BoundarySolver::with_structure(&system, self.params.point, self.steady.clone())?;
             if linear {
@@ -503,9 +519,7 @@ impl<'f> Tracer<'f> {
             let solver =
                 BoundarySolver::with_structure(&system, self.params.point, self.steady.clone())?;
             let adjoint = solver.adjoint(&seed.point)?;
-            let h = self.parameter_step(seed.parameter);
-            let minus = self.system_at(seed.parameter - h)?;
-            let plus = self.system_at(seed.parameter + h)?;
+            let (minus, plus, h) = self.neighbours(seed.parameter, &system)?;
             Ok(solver.sensitivity(&adjoint, &minus, &plus, h)?.speed)
         })()
         .unwrap_or(0.0);
