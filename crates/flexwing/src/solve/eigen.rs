@@ -2,7 +2,7 @@
 //! `A = dR/dx`, `B = dR/dxdot` at a steady state (§7.1-7.2).
 //!
 //! `B` is singular (forces, moments and node unknowns are algebraic). The default solver is
-//! shift-invert Krylov-Schur (faer `partial_eigen`) on `(A + sigma B)^-1 (-B)`: one sparse LU, the
+//! shift-invert Krylov-Schur ([`crate::solve::krylov`]) on `(A + sigma B)^-1 (-B)`: one sparse LU, the
 //! infinite eigenvalues map to 0 and never appear. A dense QZ (`dense_eigenvalues`) is kept as a
 //! small-n cross-check, using the unblocked path that avoids faer's slow default
 //! (`shared/docs/rust-deps.md` §2-3).
@@ -16,6 +16,7 @@ use num_complex::Complex64;
 
 use crate::error::SolveError;
 use crate::newton::{Factorization, SparseStructure};
+use crate::solve::krylov::{krylov_schur, KrylovScalar, KrylovSchurParams};
 use crate::system::{Inputs, System};
 
 /// Sparsity structure shared by every pencil of one system: the patterns of A and B, their
@@ -359,24 +360,6 @@ trait KrylovSearch {
     ) -> (Vec<Complex64>, Mat<Complex64>);
 }
 
-/// The two scalar types of the shift-invert search.
-trait KrylovScalar: ComplexField<Real = f64> {
-    /// The start-vector entry: itself for a complex scalar, its real part for a real one.
-    fn from_c64(c: Complex64) -> Self;
-}
-
-impl KrylovScalar for f64 {
-    fn from_c64(c: Complex64) -> Self {
-        c.re
-    }
-}
-
-impl KrylovScalar for Complex64 {
-    fn from_c64(c: Complex64) -> Self {
-        c
-    }
-}
-
 impl<T: KrylovScalar> KrylovSearch for ShiftInvert<T> {
     fn search(
         &self,
@@ -385,39 +368,26 @@ impl<T: KrylovScalar> KrylovSearch for ShiftInvert<T> {
         attempt: usize,
     ) -> (Vec<Complex64>, Mat<Complex64>) {
         let n = self.n;
-        let par = Par::Seq;
-        // faer's default allows 1000 restarts, and a search that does not converge then spins
-        // for minutes (seen on stiff models with many roots near the shift). A bounded search
-        // that falls short is retried by `eigen_near` with a larger subspace, then the dense
-        // fallback or an error: bounded time either way.
-        let params = faer::matrix_free::eigen::PartialEigenParams {
-            max_dim,
-            max_restarts: MAX_KRYLOV_RESTARTS,
-            ..Default::default()
-        };
-        let mut vecs = Mat::<Complex64>::zeros(n, count);
-        let mut vals = vec![Complex64::new(0.0, 0.0); count];
         // Deterministic, generic start vectors, different for each attempt (the imaginary part
         // is dropped by a real operator).
         let v0 = Col::<T>::from_fn(n, |i| {
             let k = (i * (7919 + 104_729 * attempt)) % 97;
             T::from_c64(Complex64::new(1.0 + k as f64 / 97.0, 0.1 * attempt as f64))
         });
-        let mut mem = MemBuffer::new(faer::matrix_free::eigen::partial_eigen_scratch(
-            self, count, par, params,
-        ));
-        let info = faer::matrix_free::eigen::partial_eigen(
-            vecs.as_mut(),
-            &mut vals,
+        // A bounded search that falls short is retried by `eigen_near` with a larger subspace,
+        // then the dense fallback or an error: bounded time either way.
+        let found = krylov_schur(
             self,
             v0.as_ref(),
-            1e-12,
-            par,
-            MemStack::new(&mut mem),
-            params,
+            KrylovSchurParams {
+                count,
+                max_dim,
+                max_restarts: MAX_KRYLOV_RESTARTS,
+                tol: 1e-12,
+            },
         );
-        vals.truncate(info.n_converged_eigen.min(count));
-        (vals, vecs)
+        let vecs = Mat::<Complex64>::from_fn(n, found.values.len(), |i, j| found.vectors[j][i]);
+        (found.values, vecs)
     }
 }
 
@@ -454,11 +424,12 @@ const DENSE_FALLBACK_MAX: usize = 400;
 
 /// The `count` eigenvalues of the pencil nearest the (complex) shift, by shift-invert Krylov-Schur.
 ///
-/// Every pair returned has passed a residual check ([`MAX_RELATIVE_RESIDUAL`]): faer's
-/// Krylov-Schur can report spurious Ritz pairs as converged on non-normal pencils. When pairs
-/// fail the check the search is repeated with a larger subspace and another start vector; a
-/// small pencil whose searches fall short is solved by dense QZ (a cluster of nearly equal
-/// roots).
+/// Every pair returned has passed a residual check ([`MAX_RELATIVE_RESIDUAL`]): a Krylov
+/// search can report spurious Ritz pairs as converged on non-normal pencils. A search that falls
+/// short is repeated with a larger subspace and another start vector; one whose every Ritz pair
+/// converged but some failed the check asks for as many more roots as were rejected (those pairs
+/// are passed over: the next roots take their place); a small pencil whose searches fall short is
+/// solved by dense QZ (a cluster of nearly equal roots).
 /// Returns the pairs sorted by distance to the shift. If the shifted matrix is singular (a root at
 /// the shift), it factors 1e-3 (1 + |shift|) to the left of it instead; errors if that is
 /// singular too, or if fewer than `count` pairs pass.
@@ -487,10 +458,13 @@ pub fn eigen_near(
     let mut found: Vec<Eigenpair> = Vec::new();
     let mut dependent: Vec<Eigenpair> = Vec::new();
     let mut rejected = 0;
+    let mut ask = count;
+    let mut max_dim = (2 * count + 20).min(n);
     for attempt in 0..3usize {
         let earlier = found.len();
-        let max_dim = ((2 * count + 20) << attempt).min(n);
-        let (vals, vecs) = krylov.search(count, max_dim, attempt);
+        let mut rejected_now = 0;
+        let (vals, vecs) = krylov.search(ask, max_dim, attempt);
+        let search_converged = vals.len() == ask;
         for (k, &mu) in vals.iter().enumerate() {
             if mu.norm() == 0.0 {
                 continue;
@@ -499,6 +473,7 @@ pub fn eigen_near(
             let vector: Vec<Complex64> = (0..n).map(|i| vecs[(i, k)]).collect();
             if pencil.relative_residual(value, &vector) > MAX_RELATIVE_RESIDUAL {
                 rejected += 1;
+                rejected_now += 1;
                 continue;
             }
             // A pair of an earlier attempt can come again (parallel to one found then): dropped.
@@ -529,6 +504,15 @@ pub fn eigen_near(
         }
         if found.len() + dependent.len() >= count {
             break;
+        }
+        if search_converged && rejected_now > 0 {
+            // Every Ritz pair converged, and some failed the pencil's residual check (a pair of
+            // roots 1e-8 apart on the 32-element wing with airloads): a larger subspace brings
+            // them back unchanged. Ask for as many more roots as were rejected instead.
+            ask = (ask + rejected_now).min(n.saturating_sub(2));
+            max_dim = (2 * ask + 20).min(n);
+        } else {
+            max_dim = (2 * max_dim).min(n);
         }
     }
     let dense_decides = !dependent.is_empty() || (found.len() < count && rejected > 0);

@@ -4,6 +4,7 @@
 //! [`crate::system::System`] (or, for Newton, any [`newton::Problem`]).
 
 pub mod eigen;
+pub mod krylov;
 pub mod modes;
 pub mod newton;
 pub mod static_solve;
