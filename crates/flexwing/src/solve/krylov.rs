@@ -121,10 +121,7 @@ pub fn krylov_schur<T: KrylovScalar>(
             .collect();
         let all = accepted.len() == count;
         if all || restarts == params.max_restarts || m >= n {
-            let vectors: Vec<Vec<Complex64>> = accepted
-                .iter()
-                .map(|&i| search.ritz_vector(m, &ritz.vectors, i))
-                .collect();
+            let vectors = search.ritz_vectors(m, &ritz.vectors, &accepted);
             return KrylovSchurOutcome {
                 values: accepted.iter().map(|&i| ritz.values[i]).collect(),
                 vectors,
@@ -150,10 +147,7 @@ pub fn krylov_schur<T: KrylovScalar>(
             // No invariant subspace small enough (cannot happen for keep < m - 1 unless the
             // Schur form failed): give up with what has converged.
             None => {
-                let vectors = accepted
-                    .iter()
-                    .map(|&i| search.ritz_vector(m, &ritz.vectors, i))
-                    .collect();
+                let vectors = search.ritz_vectors(m, &ritz.vectors, &accepted);
                 return KrylovSchurOutcome {
                     values: accepted.iter().map(|&i| ritz.values[i]).collect(),
                     vectors,
@@ -349,25 +343,54 @@ impl<'a, T: KrylovScalar> Search<'a, T> {
         }
     }
 
-    /// The unit eigenvector V_m y of Ritz pair `i`.
-    fn ritz_vector(&self, m: usize, y: &Mat<Complex64>, i: usize) -> Vec<Complex64> {
+    /// The unit eigenvectors V_m y of the Ritz pairs `which`, by one product (two, real and
+    /// imaginary parts, for a real basis).
+    fn ritz_vectors(&self, m: usize, y: &Mat<Complex64>, which: &[usize]) -> Vec<Vec<Complex64>> {
         let n = self.v.nrows();
-        let mut x = vec![Complex64::new(0.0, 0.0); n];
-        for (l, &yl) in y.col(i).iter().enumerate().take(m) {
-            if yl == Complex64::new(0.0, 0.0) {
-                continue;
-            }
-            for (xi, vi) in x.iter_mut().zip(self.v.col(l).iter()) {
-                *xi += vi.to_c64() * yl;
-            }
-        }
-        let norm = x.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
-        if norm > 0.0 {
-            for c in &mut x {
-                *c /= norm;
-            }
-        }
-        x
+        let k = which.len();
+        let basis = self.v.get(.., ..m);
+        let part = |imaginary: bool| {
+            let yk = Mat::<T>::from_fn(m, k, |i, j| {
+                let c = y[(i, which[j])];
+                if <T as KrylovScalar>::REAL {
+                    T::from_c64(Complex64::new(if imaginary { c.im } else { c.re }, 0.0))
+                } else {
+                    T::from_c64(c)
+                }
+            });
+            let mut x = Mat::<T>::zeros(n, k);
+            faer::linalg::matmul::matmul(
+                x.as_mut(),
+                faer::Accum::Replace,
+                basis,
+                yk.as_ref(),
+                T::from_f64_impl(1.0),
+                Par::Seq,
+            );
+            x
+        };
+        let re = part(false);
+        let im = <T as KrylovScalar>::REAL.then(|| part(true));
+        (0..k)
+            .map(|j| {
+                let mut x: Vec<Complex64> = (0..n)
+                    .map(|i| {
+                        let v = re[(i, j)].to_c64();
+                        match &im {
+                            Some(im) => Complex64::new(v.re, im[(i, j)].to_c64().re),
+                            None => v,
+                        }
+                    })
+                    .collect();
+                let norm = x.iter().map(|c| c.norm_sqr()).sum::<f64>().sqrt();
+                if norm > 0.0 {
+                    for c in &mut x {
+                        *c /= norm;
+                    }
+                }
+                x
+            })
+            .collect()
     }
 
     /// The restart of [`Self::restart`] from the Ritz vectors this cycle already has: an
