@@ -120,15 +120,16 @@ pub fn krylov_schur<T: KrylovScalar>(
             .filter(|&i| ritz.converged[i])
             .collect();
         let all = accepted.len() == count;
-        if all || restarts == params.max_restarts || m >= n {
-            let vectors = search.ritz_vectors(m, &ritz.vectors, &accepted);
-            return KrylovSchurOutcome {
+        let finish =
+            |search: &Search<'_, T>, schur_restarts: usize, converged: bool| KrylovSchurOutcome {
                 values: accepted.iter().map(|&i| ritz.values[i]).collect(),
-                vectors,
+                vectors: search.ritz_vectors(m, &ritz.vectors, &accepted),
                 restarts,
                 schur_restarts,
-                converged: all,
+                converged,
             };
+        if all || restarts == params.max_restarts || m >= n {
+            return finish(&search, schur_restarts, all);
         }
         // Keep the converged pairs and half of the rest (at least `count`), on fewer than m
         // vectors so that the next cycle can grow the space.
@@ -139,23 +140,18 @@ pub fn krylov_schur<T: KrylovScalar>(
             .count();
         let keep = (nconv + (m - nconv) / 2).max(count).min(m - 1);
         let fast = search.restart_on_ritz_vectors(m, keep, &ritz);
-        if fast.is_none() {
-            schur_restarts += 1;
-        }
-        match fast.or_else(|| search.restart(m, keep)) {
+        let kept = match fast {
+            Some(kept) => Some(kept),
+            None => {
+                schur_restarts += 1;
+                search.restart(m, keep)
+            }
+        };
+        match kept {
             Some(kept) => k = kept,
             // No invariant subspace small enough (cannot happen for keep < m - 1 unless the
             // Schur form failed): give up with what has converged.
-            None => {
-                let vectors = search.ritz_vectors(m, &ritz.vectors, &accepted);
-                return KrylovSchurOutcome {
-                    values: accepted.iter().map(|&i| ritz.values[i]).collect(),
-                    vectors,
-                    restarts,
-                    schur_restarts,
-                    converged: false,
-                };
-            }
+            None => return finish(&search, schur_restarts, false),
         }
         restarts += 1;
     }
@@ -809,36 +805,21 @@ mod tests {
     #[test]
     fn a_nearly_defective_pair_restarts_on_the_schur_form() {
         let n = 120;
-        for real in [true, false] {
-            let (values, restarts, schur) = if real {
-                let a = nearly_defective::<f64>(n);
-                let out = krylov_schur(
-                    &Dense(a.clone()),
-                    start::<f64>(n).as_ref(),
-                    KrylovSchurParams {
-                        count: 8,
-                        max_dim: 14,
-                        max_restarts: 200,
-                        tol: KRYLOV_TOL,
-                    },
-                );
-                assert!(out.converged);
-                (out.values, out.restarts, out.schur_restarts)
-            } else {
-                let a = nearly_defective::<Complex64>(n);
-                let out = krylov_schur(
-                    &Dense(a.clone()),
-                    start::<Complex64>(n).as_ref(),
-                    KrylovSchurParams {
-                        count: 8,
-                        max_dim: 14,
-                        max_restarts: 200,
-                        tol: KRYLOV_TOL,
-                    },
-                );
-                assert!(out.converged);
-                (out.values, out.restarts, out.schur_restarts)
-            };
+        fn search<T: KrylovScalar>(n: usize) -> KrylovSchurOutcome {
+            krylov_schur(
+                &Dense(nearly_defective::<T>(n)),
+                start::<T>(n).as_ref(),
+                KrylovSchurParams {
+                    count: 8,
+                    max_dim: 14,
+                    max_restarts: 200,
+                    tol: KRYLOV_TOL,
+                },
+            )
+        }
+        for out in [search::<f64>(n), search::<Complex64>(n)] {
+            assert!(out.converged);
+            let (values, restarts, schur) = (out.values, out.restarts, out.schur_restarts);
             assert!(
                 restarts > 0 && schur > 0,
                 "{restarts} restarts, {schur} on Schur"
