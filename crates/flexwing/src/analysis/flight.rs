@@ -241,6 +241,16 @@ pub fn flight_modes(
         .into_iter()
         .filter(|p| p.value.im >= -1e-9 * (1.0 + p.value.norm()))
     {
+        // The flight and elastic roots, away from the shift, polished to the residual of the
+        // pencil itself (theory-notes, "Own Krylov-Schur": 1e-8 otherwise on the stiff
+        // aircraft); the neutral roots sit at the shift and the lag roots are many.
+        let p = if p.value.norm() >= NEUTRAL_ROOT
+            && structure_share(system, &p.vector) >= MIN_STRUCTURE_SHARE
+        {
+            crate::eigen::polish(&pencil, &p).unwrap_or(p)
+        } else {
+            p
+        };
         let s = p.value;
         let fit = fitter.fit(&p.vector);
         let ell2 = fitter.length2;

@@ -612,6 +612,19 @@ pub fn inverse_iteration(
     )))
 }
 
+/// A more accurate eigenpair from an accepted one by inverse iteration at its own value (one
+/// complex sparse LU): the residual of a Krylov pair is limited by the norm of the shift-invert
+/// operator, and far from the shift beside defective roots (the free aircraft's zero roots)
+/// that leaves errors of 1e-8 relative. Returns `None` if the iteration does not converge, moves
+/// the root by more than 1e-6 (1 + |s|) or does not lower the residual.
+pub fn polish(pencil: &Pencil, pair: &Eigenpair) -> Option<Eigenpair> {
+    let before = pencil.relative_residual(pair.value, &pair.vector);
+    let p = inverse_iteration(pencil, pair.value, &pair.vector, 1e-12, 10).ok()?;
+    let moved = (p.value - pair.value).norm();
+    let after = pencil.relative_residual(p.value, &p.vector);
+    (moved <= 1e-6 * (1.0 + pair.value.norm()) && after < before).then_some(p)
+}
+
 /// All finite eigenvalues of the pencil by dense QZ (small n only; O(n^3)). For cross-checks.
 pub fn dense_eigenvalues(pencil: &Pencil, max_abs: f64) -> Result<Vec<Complex64>, SolveError> {
     let (ar, ai, be, _) = qz(pencil, false)?;
