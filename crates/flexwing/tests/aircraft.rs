@@ -376,3 +376,25 @@ fn a_stiff_asymmetric_aircraft_without_ailerons_is_a_trim_error() {
     assert!(matches!(err, SolveError::TrimFailed { .. }), "{err}");
     assert!(err.to_string().contains("worst unmet equation"), "{err}");
 }
+
+#[test]
+fn flight_roots_do_not_depend_on_how_many_roots_are_asked_for() {
+    // The stiff aircraft (x1e4) at 22.5 m/s (a Fig. 13 point). Krylov-Schur at the shift -0.05,
+    // beside the defective zero roots, gives the short period only to about 1e-8: -3.505261759269
+    // asking for 40 roots, -3.505261772 for 60 (theory-notes, "Own Krylov-Schur"). Polished by
+    // inverse iteration at its own value, it is the same to rounding either way.
+    let model = aircraft(&["structure.stiffness_factor=1e4", "flight.speed=22.5"]);
+    let (ff, t) = trimmed(&model);
+    let roots = |count| {
+        let modes = ff.flight_modes(&t, count).unwrap();
+        [FlightModeKind::ShortPeriod, FlightModeKind::Phugoid]
+            .map(|k| flexwing::flight::first_of(&modes, k).unwrap().eigenvalue)
+    };
+    let (a, b) = (roots(40), roots(60));
+    for (x, y) in a.iter().zip(&b) {
+        assert!(
+            (x - y).norm() <= 1e-11 * x.norm(),
+            "{x} asking for 40 roots, {y} for 60"
+        );
+    }
+}
