@@ -514,6 +514,11 @@ fn report_error(e: &anyhow::Error) {
 
 fn main() -> ExitCode {
     install_panic_hook();
+    // The library passes `Par::Seq` to its sparse kernels and parallelises sweeps with rayon;
+    // faer's dense routines (the small eigenproblems inside Krylov-Schur, QR, products) take
+    // the process-wide setting, whose default spins rayon workers beside the main thread: 12 %
+    // of the CPU samples of a 64-element `simulate` were in `sched_yield`.
+    faer::set_global_parallelism(faer::Par::Seq);
     let cli = Cli::parse();
     if let Err(e) = check_arguments(&cli.command) {
         report_error(&e);
