@@ -350,14 +350,14 @@ const MAX_KRYLOV_RESTARTS: usize = 200;
 
 /// One Krylov-Schur search on a shift-invert operator, whatever its scalar type.
 trait KrylovSearch {
-    /// The converged Ritz values mu (eigenvalues of the operator) and their vectors (columns),
+    /// The converged Ritz values mu (eigenvalues of the operator) and their unit vectors,
     /// from a subspace of at most `max_dim`, with the start vector of `attempt`.
     fn search(
         &self,
         count: usize,
         max_dim: usize,
         attempt: usize,
-    ) -> (Vec<Complex64>, Mat<Complex64>);
+    ) -> (Vec<Complex64>, Vec<Vec<Complex64>>);
 }
 
 impl<T: KrylovScalar> KrylovSearch for ShiftInvert<T> {
@@ -366,7 +366,7 @@ impl<T: KrylovScalar> KrylovSearch for ShiftInvert<T> {
         count: usize,
         max_dim: usize,
         attempt: usize,
-    ) -> (Vec<Complex64>, Mat<Complex64>) {
+    ) -> (Vec<Complex64>, Vec<Vec<Complex64>>) {
         let n = self.n;
         // Deterministic, generic start vectors, different for each attempt (the imaginary part
         // is dropped by a real operator).
@@ -386,8 +386,7 @@ impl<T: KrylovScalar> KrylovSearch for ShiftInvert<T> {
                 tol: 1e-12,
             },
         );
-        let vecs = Mat::<Complex64>::from_fn(n, found.values.len(), |i, j| found.vectors[j][i]);
-        (found.values, vecs)
+        (found.values, found.vectors)
     }
 }
 
@@ -465,12 +464,11 @@ pub fn eigen_near(
         let mut rejected_now = 0;
         let (vals, vecs) = krylov.search(ask, max_dim, attempt);
         let search_converged = vals.len() == ask;
-        for (k, &mu) in vals.iter().enumerate() {
+        for (mu, vector) in vals.into_iter().zip(vecs) {
             if mu.norm() == 0.0 {
                 continue;
             }
             let value = used + Complex64::new(1.0, 0.0) / mu;
-            let vector: Vec<Complex64> = (0..n).map(|i| vecs[(i, k)]).collect();
             if pencil.relative_residual(value, &vector) > MAX_RELATIVE_RESIDUAL {
                 rejected += 1;
                 rejected_now += 1;

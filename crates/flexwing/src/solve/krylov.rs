@@ -106,7 +106,8 @@ pub fn krylov_schur<T: KrylovScalar>(
     let m = params.max_dim.min(n).max(1);
     let count = params.count.min(m.saturating_sub(1)).max(1);
     let mut search = Search::<T>::new(op, m);
-    let mut k = search.start(v0);
+    search.start(v0);
+    let mut k = 0;
     let mut restarts = 0;
     let mut schur_restarts = 0;
     loop {
@@ -191,8 +192,8 @@ impl<'a, T: KrylovScalar> Search<'a, T> {
         }
     }
 
-    /// The first basis vector from `v0` (a deterministic one if `v0` is zero); returns k = 0.
-    fn start(&mut self, v0: ColRef<'_, T>) -> usize {
+    /// The first basis vector from `v0` (a deterministic one if `v0` is zero).
+    fn start(&mut self, v0: ColRef<'_, T>) {
         let norm = v0.norm_l2();
         if norm > 0.0 && norm.is_finite() {
             for i in 0..v0.nrows() {
@@ -201,7 +202,6 @@ impl<'a, T: KrylovScalar> Search<'a, T> {
         } else {
             self.fill_fresh(0);
         }
-        0
     }
 
     /// Column `j` := a deterministic vector orthonormal to columns ..j (zero if none is left).
