@@ -6,23 +6,17 @@ use std::sync::OnceLock;
 
 use anyhow::{bail, Context, Result};
 use flexwing::deck::{self, limits, Deck};
-use flexwing::model::Model;
+use flexwing::jobs;
 use flexwing::modes::{self, Mode};
-use flexwing::report::{ModeReport, StaticReport};
-use flexwing::static_solve::{self, SteadySolution};
-use flexwing::system::System;
+use flexwing::static_solve::SteadySolution;
 use serde_json::json;
 
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::{DeckArgs, ModesArgs, StaticArgs};
 
-/// A loaded deck with its model and system.
-pub struct Loaded {
-    pub deck: Deck,
-    pub model: Model,
-    pub system: System,
-}
+/// A loaded deck with its model and system ([`flexwing::jobs::Loaded`]).
+pub use flexwing::jobs::Loaded;
 
 // ---------------------------------------------------------------------------------------------
 // Limits of the command line and the memory budget
@@ -299,29 +293,12 @@ pub fn load_with(
     load_deck(deck, args, aerodynamics)
 }
 
-/// Check the memory the run would need, build the model (checking the deck, once) and the
-/// system of a supported structure (a free-flying model is refused with a pointer to the
-/// commands that trim it).
+/// Check the memory the run would need, then build the model (checking the deck, once) and the
+/// system of a supported structure ([`flexwing::jobs::load`]: a free-flying model is refused
+/// with a pointer to the commands that trim it).
 pub fn load_deck(deck: Deck, args: &DeckArgs, aerodynamics: bool) -> Result<Loaded> {
     check_memory(&deck)?;
-    let model = deck.to_model()?;
-    if model.is_free_flying() {
-        bail!(
-            "{}: the model flies free (no clamped support, a [trim] table): its steady state is \
-             a trim. Use `flexwing trim` or `flexwing flight-modes`, or clamp it for a wing \
-             analysis (e.g. --set supports.root=clamped --set trim.enabled=false)",
-            deck.file_name()
-        );
-    }
-    let mut options = deck.system_options(aerodynamics);
-    options.bending_correction &= !args.plain_element;
-    let system = System::with_options(&model, &options)
-        .with_context(|| format!("{}: cannot assemble the model", deck.file_name()))?;
-    Ok(Loaded {
-        deck,
-        model,
-        system,
-    })
+    Ok(jobs::load(deck, aerodynamics, args.plain_element)?)
 }
 
 /// [`load_with`] without edits.
@@ -339,8 +316,7 @@ pub fn out_dir(given: &Option<PathBuf>, command: &str) -> Result<PathBuf> {
 }
 
 pub fn solve_static(l: &Loaded) -> Result<SteadySolution> {
-    static_solve::solve(&l.system, &l.deck.steady_params(), None)
-        .with_context(|| format!("{}: static solution failed", l.deck.file_name()))
+    Ok(jobs::steady_state(l)?)
 }
 
 /// Node table: index, name, undeformed position, displacement, rotation parameters.
@@ -409,7 +385,8 @@ fn shape_charts(l: &Loaded, x: &[f64], title: &str) -> Vec<Chart> {
 
 pub fn run_static(args: &StaticArgs) -> Result<()> {
     let l = load(&args.deck, true)?;
-    let sol = solve_static(&l)?;
+    let run = jobs::static_analysis(&l)?;
+    let sol = &run.solution;
     let dir = out_dir(&args.deck.out, "static")?;
     let header = [
         "node", "x1", "x2", "x3", "u1", "u2", "u3", "theta1", "theta2", "theta3",
@@ -442,10 +419,8 @@ pub fn run_static(args: &StaticArgs) -> Result<()> {
         .filter_map(|(j, n)| n.name.clone().map(|nm| (nm, j)))
         .collect();
     if args.deck.json {
-        let mut out = serde_json::to_value(StaticReport::new(&l.model, &l.system, &sol))?;
-        out["deck"] = json!(l.deck.file_name());
+        let mut out = serde_json::to_value(&run.output)?;
         out["output_folder"] = json!(dir.display().to_string());
-        out["sections"] = serde_json::to_value(l.deck.section_summaries()?)?;
         emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
         let mut text = format!("{} ({})\n", l.model.title, l.deck.file_name());
@@ -508,45 +483,20 @@ fn mode_charts(l: &Loaded, ms: &[Mode]) -> Vec<Chart> {
 
 pub fn run_modes(args: &ModesArgs) -> Result<()> {
     let l = load(&args.deck, args.aero)?;
-    if args.aero {
-        l.deck.require_airspeed()?;
-    }
-    if 2 * args.count > l.system.len() {
-        bail!(
-            "--count {}: the model has only {} unknowns, so at most {} modes",
-            args.count,
-            l.system.len(),
-            l.system.len() / 2
-        );
-    }
-    let (x, state) = if args.deformed {
-        (solve_static(&l)?.x, "deformed static equilibrium")
-    } else {
-        (l.system.initial_state(), "undeformed state")
-    };
-    let ms = modes::modes(&l.system, &x, args.count).with_context(|| {
-        format!(
-            "modal solution failed (--count {} modes of a mesh of {} elements{})",
-            args.count,
-            l.system.n_elements(),
-            if l.system.n_elements() < args.count {
-                "; a coarse mesh has few modes: ask for fewer with --count or refine the mesh, \
-                 e.g. --set MEMBER.elements=8"
-            } else {
-                ""
-            }
-        )
-    })?;
-    // Statically unstable roots (real s > 0) are not oscillatory modes: list them first,
-    // never drop them.
-    let unstable = modes::unstable_real_roots_at(&l.system, l.system.operating_point(), &x)
-        .context("the search for unstable real roots failed")?;
-    let ms: Vec<Mode> = unstable.iter().cloned().chain(ms).collect();
+    let run = jobs::modes_analysis(
+        &l,
+        jobs::ModesRequest {
+            count: args.count,
+            deformed: args.deformed,
+        },
+    )?;
+    let (ms, state, n_unstable) = (&run.modes, run.output.about, run.output.unstable_roots);
     let dir = out_dir(&args.deck.out, "modes")?;
-    write_modes(&dir, &l, &ms)?;
+    write_modes(&dir, &l, ms)?;
     table::commit_outputs()?;
     if args.deck.json {
-        let out = json!({"deck": l.deck.file_name(), "about": state, "unknowns": l.system.len(), "unstable_roots": unstable.len(), "modes": ModeReport::list(&ms), "output_folder": dir.display().to_string()});
+        let mut out = serde_json::to_value(&run.output)?;
+        out["output_folder"] = json!(dir.display().to_string());
         emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
         let mut text = format!(
@@ -563,7 +513,7 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
                     (k + 1).to_string(),
                     format!("{:.4}", m.frequency),
                     format!("{:.4}", m.frequency / (2.0 * std::f64::consts::PI)),
-                    if k < unstable.len() {
+                    if k < n_unstable {
                         format!(
                             "UNSTABLE real root s = {:.4e} 1/s ({kind})",
                             m.eigenvalue.re
@@ -574,11 +524,10 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
                 ]
             })
             .collect();
-        if !unstable.is_empty() {
+        if n_unstable > 0 {
             text.push_str(&format!(
-                "{} statically UNSTABLE root(s): the state is not a stable equilibrium (buckling \
-                 or divergence)\n",
-                unstable.len()
+                "{n_unstable} statically UNSTABLE root(s): the state is not a stable equilibrium \
+                 (buckling or divergence)\n"
             ));
         }
         text.push_str(&table::markdown_table(

@@ -8,14 +8,14 @@ use flexwing::report::StabilityReport;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
-use flexwing::deck;
 use flexwing::flutter_point::{
     self, BoundaryPoint, BoundarySensitivity, BoundarySolver, PointParams,
 };
 use flexwing::static_solve::SteadyParams;
 use flexwing::system::{System, SystemOptions};
+use flexwing::{deck, jobs};
 
-use crate::commands::{emit, load_with, out_dir, BUILTIN_WING};
+use crate::commands::{emit, out_dir, BUILTIN_WING};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::FlutterArgs;
@@ -23,8 +23,21 @@ use crate::FlutterArgs;
 /// Parse FROM:TO:STEP into a list of speeds.
 pub fn parse_speeds(spec: &str) -> Result<Vec<f64>> {
     let (from, to, step) = crate::commands::check_sweep(spec)?;
-    let n = ((to - from) / step + 1e-9).floor() as usize;
-    Ok((0..=n).map(|i| from + step * i as f64).collect())
+    Ok(jobs::speed_grid(from, to, step)?)
+}
+
+/// A progress bar over `speeds` speeds on stderr (hidden when `quiet`).
+fn progress_bar(speeds: usize, quiet: bool) -> ProgressBar {
+    let bar = ProgressBar::new(speeds as u64);
+    if quiet {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    bar.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} speeds")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar.set_message("stability sweep");
+    bar
 }
 
 /// Run a sweep with a progress bar on stderr.
@@ -34,15 +47,7 @@ pub fn run_sweep(
     params: &StabilityParams,
     quiet: bool,
 ) -> Result<StabilityResult> {
-    let bar = ProgressBar::new(params.speeds.len() as u64);
-    if quiet {
-        bar.set_draw_target(ProgressDrawTarget::hidden());
-    }
-    bar.set_style(
-        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} speeds")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar.set_message("stability sweep");
+    let bar = progress_bar(params.speeds.len(), quiet);
     let r = flutter::sweep_with_progress(model, options, params, &mut |done, _| {
         bar.set_position(done as u64)
     })
@@ -52,27 +57,22 @@ pub fn run_sweep(
 }
 
 pub fn run(args: &FlutterArgs) -> Result<()> {
-    let l = load_with(&args.deck, true, |d| {
-        if let Some(a) = args.alpha {
-            d.set_root_aoa_deg(a);
-        }
-    })?;
-    let params = StabilityParams {
+    let deck = crate::commands::read_deck(&args.deck, BUILTIN_WING)?;
+    crate::commands::check_memory(&deck)?;
+    let request = jobs::FlutterRequest {
         speeds: parse_speeds(&args.speeds)?,
         modes: args.modes,
         linear: args.linear,
-        steady: l.deck.steady_params(),
-        ..Default::default()
+        root_aoa_deg: args.alpha,
+        plain_element: args.deck.plain_element,
     };
-    let options = flexwing::system::SystemOptions {
-        bending_correction: l.deck.solver().bending_correction && !args.deck.plain_element,
-        aerodynamics: true,
-        ..Default::default()
-    };
-    let r = run_sweep(&l.model, &options, &params, args.deck.json)?;
+    let bar = progress_bar(request.speeds.len(), args.deck.json);
+    let run = jobs::flutter_analysis(deck, &request, &mut |done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    let (l, options, r) = (&run.loaded, &run.options, &run.result);
     let dir = out_dir(&args.deck.out, "flutter")?;
     let direct = if args.direct || !args.sensitivities.is_empty() {
-        Some(direct_points(args, &l, &options, &r)?)
+        Some(direct_points(args, l, options, r)?)
     } else {
         None
     };
@@ -84,7 +84,7 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
             l.model.title,
             if args.linear { "linear" } else { "nonlinear" }
         ),
-        &r,
+        r,
         &VgExtras::default(),
     )?;
     // Failures first: they say how far the rest can be trusted.
@@ -95,13 +95,13 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
         eprintln!("warning: {w}");
     }
     if let Some(d) = &direct {
-        write_direct_csv(&dir, &r, d)?;
+        write_direct_csv(&dir, r, d)?;
     }
     crate::table::commit_outputs()?;
     if args.deck.json {
-        let mut v = result_json(&r, &dir);
+        let mut v = result_json(r, &dir);
         if let Some(d) = &direct {
-            v["direct"] = direct_json(&r, d);
+            v["direct"] = direct_json(r, d);
         }
         emit(&format!("{}\n", serde_json::to_string_pretty(&v)?))?;
     } else {
@@ -123,9 +123,9 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
                 "THE ANSWER IS UNKNOWN: {why}; the table below is what was found, not all there is\n"
             ));
         }
-        text.push_str(&crossing_table(&r));
+        text.push_str(&crossing_table(r));
         if let Some(d) = &direct {
-            text.push_str(&direct_table(&r, d));
+            text.push_str(&direct_table(r, d));
         }
         if let Some(a) = r.range_advice() {
             text.push_str(&format!("{a}\n"));

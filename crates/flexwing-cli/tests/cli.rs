@@ -864,3 +864,53 @@ fn pitch_runs_a_section_of_a_member_through_stall_and_names_bad_input() {
         assert!(err.contains(expected), "{args:?}: {err}");
     }
 }
+
+/// The CLI's `--json` without its output folder.
+fn json_without_folder(args: &[&str], dir: &std::path::Path) -> serde_json::Value {
+    let mut v = flexwing_json(args, dir);
+    v.as_object_mut().unwrap().remove("output_folder");
+    v
+}
+
+/// One schema and the same numbers from the library and the command line: `--json` is the
+/// serialisation of the `flexwing::jobs` outputs (the Python package's `to_dict()` is compared
+/// with the same JSON in crates/flexwing-py/tests).
+#[test]
+fn json_is_the_library_report() {
+    use flexwing::jobs;
+    let dir = temp_dir("jobs");
+    let read = |overrides: &[&str]| {
+        let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+        flexwing::deck::read_str(flexwing::deck::PATIL_WING, flexwing::deck::PATIL_WING_NAME, &o)
+            .unwrap()
+    };
+
+    let l = jobs::load(read(&["gravity.enabled=true"]), true, false).unwrap();
+    let lib = jobs::static_analysis(&l).unwrap().output;
+    let cli = json_without_folder(&["static", "--set", "gravity.enabled=true", "--json"], &dir);
+    assert_eq!(serde_json::to_value(&lib).unwrap(), cli);
+
+    let l = jobs::load(read(&[]), true, false).unwrap();
+    let lib = jobs::modes_analysis(
+        &l,
+        jobs::ModesRequest {
+            count: 5,
+            deformed: false,
+        },
+    )
+    .unwrap()
+    .output;
+    let cli = json_without_folder(&["modes", "--aero", "--count", "5", "--json"], &dir);
+    assert_eq!(serde_json::to_value(&lib).unwrap(), cli);
+
+    let request = jobs::FlutterRequest {
+        speeds: jobs::speed_grid(20.0, 40.0, 1.0).unwrap(),
+        linear: true,
+        ..Default::default()
+    };
+    let lib = jobs::flutter_analysis(read(&[]), &request, &mut |_, _| {})
+        .unwrap()
+        .output;
+    let cli = json_without_folder(&["flutter", "--linear", "--speeds", "20:40:1", "--json"], &dir);
+    assert_eq!(serde_json::to_value(&lib).unwrap(), cli);
+}

@@ -46,7 +46,7 @@ pub mod section;
 pub mod solve;
 pub mod system;
 
-pub use analysis::{flight, flutter, flutter_boundary, flutter_point, lco, report, study};
+pub use analysis::{flight, flutter, flutter_boundary, flutter_point, jobs, lco, report, study};
 pub use solve::{eigen, modes, newton, static_solve, transient, trim};
 
 /// The types most programs need, in one import.

@@ -6,6 +6,7 @@ pub mod flight;
 pub mod flutter;
 pub mod flutter_boundary;
 pub mod flutter_point;
+pub mod jobs;
 pub mod lco;
 pub mod report;
 pub mod study;

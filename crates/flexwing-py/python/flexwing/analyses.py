@@ -1,0 +1,171 @@
+"""The analyses: each runs the same library function as the command line, with the GIL
+released, and returns a result whose ``to_dict()`` is the command's ``--json`` output (without
+its ``output_folder``)."""
+
+import copy
+import json
+
+import numpy as np
+
+from . import _native
+from .deck import Deck
+from .models import patil_wing
+
+
+def _deck(deck):
+    if deck is None:
+        return patil_wing()
+    if not isinstance(deck, Deck):
+        raise TypeError(f"expected a flexwing.Deck, got {type(deck).__name__}")
+    return deck
+
+
+class Result:
+    """What an analysis returns: its report (``to_dict()``) and its arrays (attributes)."""
+
+    def __init__(self, report, arrays):
+        self._report = report
+        for key, value in arrays.items():
+            setattr(self, key, value)
+
+    def to_dict(self):
+        """The report as the command line's ``--json`` writes it (without ``output_folder``)."""
+        return copy.deepcopy(self._report)
+
+    def __repr__(self):
+        return f"<{type(self).__name__}>"
+
+
+class StaticResult(Result):
+    """A converged nonlinear steady state.
+
+    Arrays (SI units): ``state`` (the scaled state vector), ``node_positions`` and
+    ``deformed_nodes`` (n x 3, frame a), ``displacements`` (n x 3, a), ``rotation_vectors``
+    (n x 3, a; angle <= pi times the axis), ``element_forces`` and ``element_moments``
+    (elements x 3, deformed section frame B).
+    """
+
+    @property
+    def points(self):
+        """Displacement of every named node: ``{"tip": array([u1, u2, u3])}`` [m]."""
+        return {p["point"]: np.array(p["displacement"]) for p in self._report["points"]}
+
+    @property
+    def instability(self):
+        """What is statically unstable about this equilibrium, or None."""
+        return self._report["instability"]
+
+
+class ModesResult(Result):
+    """Modes about the undeformed or deformed state: ``eigenvalues`` (complex, 1/s),
+    ``shapes`` (modes x nodes x 6: u1, u2, u3, and rotation parameters, frame a), and
+    ``node_positions``. Statically unstable real roots, if any, come first."""
+
+    @property
+    def frequencies(self):
+        """Damped frequencies Im(s) [rad/s]."""
+        return self.eigenvalues.imag.copy()
+
+    @property
+    def frequencies_hz(self):
+        """Damped frequencies [Hz]."""
+        return self.eigenvalues.imag / (2.0 * np.pi)
+
+    @property
+    def kinds(self):
+        """Dominant kind of each mode (flatwise, edgewise, torsion, axial)."""
+        return [m["kind"] for m in self._report["modes"]]
+
+
+class FlutterResult(Result):
+    """A stability sweep over flight speed: ``speeds`` [m/s], ``eigenvalues`` (speeds x tracked
+    modes, complex, 1/s), ``tip_displacements`` (speeds x 3, the largest element-centre
+    displacement: the paper's tip displacement), and the crossings found."""
+
+    @property
+    def crossings(self):
+        """Flutter and divergence onsets and offsets, by speed (dicts)."""
+        return copy.deepcopy(self._report["crossings"])
+
+    def _first(self, kind):
+        onsets = [c for c in self._report["crossings"] if c["kind"] == kind and c["onset"]]
+        return min(onsets, key=lambda c: c["speed_m_s"]) if onsets else None
+
+    @property
+    def flutter_speed(self):
+        """The lowest flutter onset speed [m/s], or None if the sweep found none."""
+        c = self._first("flutter")
+        return None if c is None else c["speed_m_s"]
+
+    @property
+    def flutter_frequency(self):
+        """The frequency at the lowest flutter onset [rad/s], or None."""
+        c = self._first("flutter")
+        return None if c is None else c["frequency_rad_s"]
+
+    @property
+    def divergence_speed(self):
+        """The lowest divergence onset speed [m/s], or None."""
+        c = self._first("divergence")
+        return None if c is None else c["speed_m_s"]
+
+    @property
+    def failures(self):
+        """Speeds that failed, with the reason: ``[(speed, message)]``."""
+        return [(f["speed"], f["error"]) for f in self._report["failures"]]
+
+    @property
+    def warnings(self):
+        """What the sweep could not settle."""
+        return list(self._report["warnings"])
+
+    @property
+    def unresolved(self):
+        """Why the answer is unknown (failed speeds where an instability could hide), or None."""
+        return self._report["unresolved"]
+
+
+def static(deck=None, *, plain_element=False):
+    """Nonlinear static equilibrium under the deck's loads, gravity and flight condition
+    (``flexwing static``). Default deck: the Patil wing."""
+    text, arrays = _native.run_static(_deck(deck)._source(), bool(plain_element))
+    return StaticResult(json.loads(text), arrays)
+
+
+def modes(deck=None, *, count=8, aero=False, deformed=False, plain_element=False):
+    """Natural frequencies and mode shapes (``flexwing modes``): in vacuo, or with the airloads
+    at the deck's flight condition (``aero=True``), about the undeformed state or the deformed
+    static equilibrium (``deformed=True``)."""
+    text, arrays = _native.run_modes(
+        _deck(deck)._source(), int(count), bool(aero), bool(deformed), bool(plain_element)
+    )
+    return ModesResult(json.loads(text), arrays)
+
+
+def speed_grid(start, stop, step):
+    """The speeds ``start, start + step, ...`` up to ``stop``: the command line's
+    ``--speeds START:STOP:STEP``."""
+    return np.array(_native.speed_grid(float(start), float(stop), float(step)))
+
+
+def flutter(deck=None, *, speeds, modes=6, linear=False, alpha=None, plain_element=False):
+    """Aeroelastic stability against flight speed (``flexwing flutter``): the V-g data and the
+    flutter and divergence speeds, each refined to 0.01 m/s.
+
+    ``speeds``: ``(start, stop, step)`` as the command line's ``--speeds``, or the speeds
+    themselves (increasing). ``alpha``: root angle of attack [deg] in place of the deck's.
+    ``linear``: linearise about the undeformed state (the paper's linear analysis).
+    """
+    if isinstance(speeds, tuple) and len(speeds) == 3:
+        grid = list(speed_grid(*speeds))
+    else:
+        grid = [float(u) for u in np.asarray(speeds, dtype=float).ravel()]
+    text, arrays = _native.run_flutter(
+        _deck(deck)._source(),
+        grid,
+        int(modes),
+        bool(linear),
+        None if alpha is None else float(alpha),
+        bool(plain_element),
+    )
+    return FlutterResult(json.loads(text), arrays)

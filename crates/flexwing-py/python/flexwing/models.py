@@ -1,0 +1,18 @@
+"""The models shipped with flexwing (the decks under ``models/``)."""
+
+from . import _native
+from .deck import Deck, _overrides
+
+_BUILTIN = {key: (text, name) for key, text, name in _native.builtin_decks()}
+
+
+def patil_wing(set=None):
+    """The Patil HALE wing (16 m, 8 elements, 6 inflow states; ``models/patil-wing.toml``)."""
+    text, name = _BUILTIN["patil_wing"]
+    return Deck(text, name, _overrides(set))
+
+
+def patil_aircraft(set=None):
+    """The complete Patil HALE aircraft, free flying (``models/patil-aircraft.toml``)."""
+    text, name = _BUILTIN["patil_aircraft"]
+    return Deck(text, name, _overrides(set))

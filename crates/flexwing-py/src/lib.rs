@@ -1,0 +1,275 @@
+//! `flexwing._native`: the Python package's bridge to the Rust library.
+//!
+//! Every function takes the deck as its source (text, file name, `--set` overrides), runs one
+//! analysis of [`flexwing::jobs`] with the GIL released, and returns the report as JSON text
+//! (the CLI's `--json` schema, decoded by the Python side) and the arrays as numpy arrays. The
+//! Python classes (`python/flexwing/`) wrap these; nothing is computed here that the CLI does
+//! not compute the same way.
+
+use flexwing::deck::{self, Deck, DeckError};
+use flexwing::jobs::{self, JobError};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// A deck as Python holds it: its text, the name its errors carry, and the overrides.
+type Source = (String, String, Vec<String>);
+
+/// The Python exception of a library error: `flexwing.DeckError(file, field, message)`,
+/// `flexwing.AnalysisRefused(message)` or `flexwing.SolveError(message)`, classes defined in
+/// `flexwing/errors.py`.
+fn to_py_err(py: Python<'_>, e: JobError) -> PyErr {
+    let raise = |class: &str, args: (String, String, String)| -> PyErr {
+        let made = py
+            .import("flexwing.errors")
+            .and_then(|m| m.getattr(class))
+            .and_then(|c| c.call1(args));
+        match made {
+            Ok(value) => PyErr::from_value(value),
+            Err(e) => e,
+        }
+    };
+    match e {
+        JobError::Deck(DeckError {
+            file,
+            field,
+            message,
+        }) => raise("DeckError", (file, field, message)),
+        JobError::Refused(m) => raise("AnalysisRefused", (m, String::new(), String::new())),
+        e @ JobError::Solve { .. } => {
+            raise("SolveError", (e.to_string(), String::new(), String::new()))
+        }
+    }
+}
+
+/// Read the deck of a source (syntax, types, overrides; not yet its consistency).
+fn read(source: &Source) -> Result<Deck, JobError> {
+    let (text, name, overrides) = source;
+    Ok(deck::read_str(text, name, overrides)?)
+}
+
+/// Run `job` with the GIL released and turn its error into the Python exception.
+fn detached<T: Send>(
+    py: Python<'_>,
+    job: impl FnOnce() -> Result<T, JobError> + Send,
+) -> PyResult<T> {
+    py.detach(job).map_err(|e| to_py_err(py, e))
+}
+
+/// An n x 3 array of vectors.
+fn vectors<'py>(py: Python<'py>, rows: &[[f64; 3]]) -> Bound<'py, PyAny> {
+    let flat: Vec<f64> = rows.iter().flatten().copied().collect();
+    Array2::from_shape_vec((rows.len(), 3), flat)
+        .expect("n x 3 entries")
+        .into_pyarray(py)
+        .into_any()
+}
+
+/// Check a deck completely (its mesh too); raises `DeckError`.
+#[pyfunction]
+fn check_deck(py: Python<'_>, text: String, name: String, overrides: Vec<String>) -> PyResult<()> {
+    let source = (text, name, overrides);
+    detached(py, move || {
+        read(&source)?.to_model()?;
+        Ok(())
+    })
+}
+
+/// A deck written as TOML text from its JSON form (what `Deck.from_dict` was given).
+#[pyfunction]
+fn toml_from_json(py: Python<'_>, json: String, name: String) -> PyResult<String> {
+    let refuse = |message: String| {
+        to_py_err(
+            py,
+            JobError::Deck(DeckError {
+                file: name.clone(),
+                field: String::new(),
+                message,
+            }),
+        )
+    };
+    let value: serde_json::Value =
+        serde_json::from_str(&json).map_err(|e| refuse(format!("not a deck: {e}")))?;
+    if !value.is_object() {
+        return Err(refuse("a deck is a table (a dict of its fields)".into()));
+    }
+    let table = toml::Value::try_from(value)
+        .map_err(|e| refuse(format!("not representable in TOML: {e}")))?;
+    toml::to_string(&table).map_err(|e| refuse(format!("not representable in TOML: {e}")))
+}
+
+/// The number at an override path of a deck (after its overrides).
+#[pyfunction]
+fn number_at(
+    py: Python<'_>,
+    text: String,
+    name: String,
+    overrides: Vec<String>,
+    path: String,
+) -> PyResult<f64> {
+    detached(py, move || {
+        Ok(deck::number_at(&text, &name, &overrides, &path)?)
+    })
+}
+
+/// `static`: (report JSON, arrays).
+#[pyfunction]
+fn run_static(
+    py: Python<'_>,
+    source: Source,
+    plain_element: bool,
+) -> PyResult<(String, Bound<'_, PyDict>)> {
+    let (json, x, nodes, deformed, disp, rot, forces, moments) = detached(py, move || {
+        let l = jobs::load(read(&source)?, true, plain_element)?;
+        let run = jobs::static_analysis(&l)?;
+        let x = run.solution.x.clone();
+        let s = &l.system;
+        let nodes: Vec<[f64; 3]> = s.node_positions().iter().map(|p| (*p).into()).collect();
+        let deformed: Vec<[f64; 3]> = s.deformed_nodes(&x).iter().map(|p| (*p).into()).collect();
+        let node_states: Vec<_> = (0..s.n_nodes()).map(|j| s.node_state(&x, j)).collect();
+        let disp: Vec<[f64; 3]> = node_states.iter().map(|n| n.u.into()).collect();
+        let rot: Vec<[f64; 3]> = node_states
+            .iter()
+            .map(|n| flexwing::rotation::rotation_vector(&n.theta).into())
+            .collect();
+        let elements: Vec<_> = (0..s.n_elements())
+            .map(|e| s.element_state(&x, e))
+            .collect();
+        let forces: Vec<[f64; 3]> = elements.iter().map(|e| e.force.into()).collect();
+        let moments: Vec<[f64; 3]> = elements.iter().map(|e| e.moment.into()).collect();
+        let json = serde_json::to_string(&run.output).expect("a report serialises");
+        Ok((json, x, nodes, deformed, disp, rot, forces, moments))
+    })?;
+    let arrays = PyDict::new(py);
+    arrays.set_item("state", PyArray1::from_vec(py, x))?;
+    arrays.set_item("node_positions", vectors(py, &nodes))?;
+    arrays.set_item("deformed_nodes", vectors(py, &deformed))?;
+    arrays.set_item("displacements", vectors(py, &disp))?;
+    arrays.set_item("rotation_vectors", vectors(py, &rot))?;
+    arrays.set_item("element_forces", vectors(py, &forces))?;
+    arrays.set_item("element_moments", vectors(py, &moments))?;
+    Ok((json, arrays))
+}
+
+/// `modes`: (report JSON, arrays).
+#[pyfunction]
+fn run_modes(
+    py: Python<'_>,
+    source: Source,
+    count: usize,
+    aero: bool,
+    deformed: bool,
+    plain_element: bool,
+) -> PyResult<(String, Bound<'_, PyDict>)> {
+    let (json, nodes, run) = detached(py, move || {
+        let l = jobs::load(read(&source)?, aero, plain_element)?;
+        let run = jobs::modes_analysis(&l, jobs::ModesRequest { count, deformed })?;
+        let nodes: Vec<[f64; 3]> = l
+            .system
+            .node_positions()
+            .iter()
+            .map(|p| (*p).into())
+            .collect();
+        let json = serde_json::to_string(&run.output).expect("a report serialises");
+        Ok((json, nodes, run))
+    })?;
+    let n_nodes = nodes.len();
+    let eigenvalues: Vec<numpy::Complex64> = run.modes.iter().map(|m| m.eigenvalue).collect();
+    let shapes: Vec<f64> = run
+        .modes
+        .iter()
+        .flat_map(|m| m.node_shapes.iter().flatten().copied())
+        .collect();
+    let shapes = numpy::ndarray::Array3::from_shape_vec((run.modes.len(), n_nodes, 6), shapes)
+        .expect("modes x nodes x 6 entries");
+    let arrays = PyDict::new(py);
+    arrays.set_item("eigenvalues", PyArray1::from_vec(py, eigenvalues))?;
+    arrays.set_item("shapes", shapes.into_pyarray(py))?;
+    arrays.set_item("node_positions", vectors(py, &nodes))?;
+    arrays.set_item("state", PyArray1::from_vec(py, run.x))?;
+    Ok((json, arrays))
+}
+
+/// `flutter`: (report JSON, arrays).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn run_flutter(
+    py: Python<'_>,
+    source: Source,
+    speeds: Vec<f64>,
+    modes: usize,
+    linear: bool,
+    root_aoa_deg: Option<f64>,
+    plain_element: bool,
+) -> PyResult<(String, Bound<'_, PyDict>)> {
+    let request = jobs::FlutterRequest {
+        speeds,
+        modes,
+        linear,
+        root_aoa_deg,
+        plain_element,
+    };
+    let run = detached(py, move || {
+        jobs::flutter_analysis(read(&source)?, &request, &mut |_, _| {})
+    })?;
+    let json = serde_json::to_string(&run.output).expect("a report serialises");
+    let points = &run.result.points;
+    let tracked = points.first().map_or(0, |p| p.eigenvalues.len());
+    let roots: Vec<numpy::Complex64> = points
+        .iter()
+        .flat_map(|p| p.eigenvalues.iter().copied())
+        .collect();
+    let roots = Array2::from_shape_vec((points.len(), tracked), roots)
+        .map_err(|e| PyRuntimeError::new_err(format!("ragged root table: {e}")))?;
+    let arrays = PyDict::new(py);
+    let speeds: Vec<f64> = points.iter().map(|p| p.speed).collect();
+    arrays.set_item("speeds", PyArray1::from_vec(py, speeds))?;
+    arrays.set_item("eigenvalues", roots.into_pyarray(py))?;
+    let tip: Vec<[f64; 3]> = points.iter().map(|p| p.max_element_displacement).collect();
+    arrays.set_item("tip_displacements", vectors(py, &tip))?;
+    Ok((json, arrays))
+}
+
+/// The speeds FROM, FROM + STEP, ... up to TO, as the command line's `--speeds FROM:TO:STEP`.
+#[pyfunction]
+fn speed_grid(py: Python<'_>, from: f64, to: f64, step: f64) -> PyResult<Vec<f64>> {
+    jobs::speed_grid(from, to, step).map_err(|e| to_py_err(py, e))
+}
+
+/// The built-in decks: (text, file name) of the Patil wing and the Patil aircraft.
+#[pyfunction]
+fn builtin_decks() -> Vec<(&'static str, &'static str, &'static str)> {
+    vec![
+        ("patil_wing", deck::PATIL_WING, deck::PATIL_WING_NAME),
+        (
+            "patil_aircraft",
+            deck::PATIL_AIRCRAFT,
+            deck::PATIL_AIRCRAFT_NAME,
+        ),
+    ]
+}
+
+/// The library's version.
+#[pyfunction]
+fn version() -> &'static str {
+    env!("CARGO_PKG_VERSION")
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // Dense eigen work inside the Krylov-Schur search runs on this thread (as the CLI does):
+    // faer's rayon workers spun in sched_yield for 12 % of a simulation's CPU (issue 11).
+    faer::set_global_parallelism(faer::Par::Seq);
+    m.add_function(wrap_pyfunction!(check_deck, m)?)?;
+    m.add_function(wrap_pyfunction!(toml_from_json, m)?)?;
+    m.add_function(wrap_pyfunction!(number_at, m)?)?;
+    m.add_function(wrap_pyfunction!(run_static, m)?)?;
+    m.add_function(wrap_pyfunction!(run_modes, m)?)?;
+    m.add_function(wrap_pyfunction!(run_flutter, m)?)?;
+    m.add_function(wrap_pyfunction!(speed_grid, m)?)?;
+    m.add_function(wrap_pyfunction!(builtin_decks, m)?)?;
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    Ok(())
+}

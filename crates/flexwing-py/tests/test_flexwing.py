@@ -1,0 +1,254 @@
+"""The Python package against published numbers, exact solutions and the command line.
+
+Reference numbers: Patil, Hodges & Cesnik, J. Aircraft 38(1) 2001 (Tables 2 and 3); the direct
+flutter-point solve of flexwing (docs/theory-notes.md, "Direct flutter and divergence points":
+32.19246637091 m/s, 22.62239162377 rad/s, divergence 37.27369990903 m/s, 8 elements).
+"""
+
+import concurrent.futures
+import pathlib
+import pickle
+import re
+import threading
+
+import numpy as np
+import pytest
+
+import flexwing
+from conftest import ROOT
+
+# The sweep refines every crossing to 0.01 m/s (StabilityParams::speed_tolerance).
+SWEEP_TOLERANCE = 0.01
+LINEAR_FLUTTER = 32.19246637091
+LINEAR_FLUTTER_FREQUENCY = 22.62239162377
+LINEAR_DIVERGENCE = 37.27369990903
+
+
+def test_readme_example_gives_the_table_3_flutter_speed():
+    """The README's three lines of Python run as written and print Table 3's flutter speed."""
+    readme = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", readme, flags=re.S)
+    assert blocks, "README.md has no ```python example"
+    lines = [l for l in blocks[0].splitlines() if l.strip()]
+    assert len(lines) <= 3, lines
+    printed = []
+    exec(blocks[0], {"print": lambda *a: printed.append(a)})
+    speed = printed[-1][0]
+    # Paper Table 3: 32.21 m/s; flexwing's direct solve: 32.19246637 m/s.
+    assert abs(speed - LINEAR_FLUTTER) < SWEEP_TOLERANCE
+    assert abs(speed - 32.21) < 0.03
+
+
+def test_linear_flutter_and_divergence_of_the_patil_wing():
+    r = flexwing.flutter(flexwing.models.patil_wing(), speeds=(20, 40, 1), linear=True)
+    assert abs(r.flutter_speed - LINEAR_FLUTTER) < SWEEP_TOLERANCE
+    assert abs(r.divergence_speed - LINEAR_DIVERGENCE) < SWEEP_TOLERANCE
+    # The frequency is interpolated at the refined speed: within the frequency change over
+    # 0.01 m/s (d omega / dU is about -0.3 rad/s per m/s near flutter).
+    assert abs(r.flutter_frequency - LINEAR_FLUTTER_FREQUENCY) < 0.01
+    assert r.speeds.shape == (21,)
+    assert r.eigenvalues.shape == (21, 6)
+    assert r.eigenvalues.dtype == np.complex128
+    assert r.failures == [] and r.unresolved is None
+    # The tracked root that crosses: stable at 32 m/s, unstable at 33 m/s.
+    onset = [c for c in r.crossings if c["kind"] == "flutter" and c["onset"]][0]
+    growth = r.eigenvalues[:, onset["mode"] - 1].real
+    assert growth[r.speeds == 32.0][0] < 0 < growth[r.speeds == 33.0][0]
+
+
+def test_table_2_frequencies():
+    m = flexwing.modes(count=4)
+    # Paper Table 2, present analysis (8 elements): 2.247, 14.606, 31.146 (torsion), 31.739.
+    np.testing.assert_allclose(m.frequencies, [2.247, 14.606, 31.146, 31.739], atol=1e-3)
+    assert m.kinds == ["flatwise", "flatwise", "torsion", "edgewise"]
+    assert m.shapes.shape == (4, 9, 6)
+    # Clamped root, shapes normalised to a largest entry of 1.
+    assert np.all(m.shapes[:, 0, :] == 0)
+    np.testing.assert_allclose(np.abs(m.shapes).max(axis=(1, 2)), 1.0, rtol=1e-12)
+
+
+def test_small_tip_load_gives_the_cantilever_deflection():
+    """u3 = P L^3 / (3 EI2) for a small tip load (the corrected element is exact at the nodes
+    for a tip-loaded cantilever); the root reaction balances the load."""
+    p, length, ei2 = 0.01, 16.0, 2.0e4
+    deck = flexwing.models.patil_wing(
+        set={"point_loads[0].point": "tip", "point_loads[0].force": [0.0, 0.0, p]}
+    )
+    s = flexwing.static(deck)
+    tip = s.points["tip"]
+    assert abs(tip[2] - p * length**3 / (3 * ei2)) < 1e-6 * p * length**3 / (3 * ei2)
+    assert s.displacements.shape == (9, 3)
+    np.testing.assert_allclose(s.displacements[-1], tip, rtol=0, atol=0)
+    reaction = s.to_dict()["reactions"][0]["force"]
+    np.testing.assert_allclose(reaction, [0, 0, -p], atol=1e-12)
+    np.testing.assert_allclose(s.deformed_nodes, s.node_positions + s.displacements, atol=1e-14)
+
+
+# ---------------------------------------------------------------------------------------------
+# One schema, the same numbers as the command line
+
+
+def test_flutter_to_dict_is_the_cli_json(cli):
+    r = flexwing.flutter(speeds=(20, 40, 1), linear=True)
+    code, data, err = cli("flutter", "--linear", "--speeds", "20:40:1")
+    assert code == 0, err
+    assert r.to_dict() == data
+
+
+def test_nonlinear_flutter_with_alpha_is_the_cli_json(cli):
+    deck = flexwing.models.patil_wing(set={"gravity.enabled": True})
+    r = flexwing.flutter(deck, speeds=(20, 30, 2), alpha=2.0)
+    code, data, err = cli("flutter", "--set", "gravity.enabled=true", "--alpha", "2",
+                          "--speeds", "20:30:2")
+    assert code == 0, err
+    assert r.to_dict() == data
+    assert r.flutter_speed is not None
+
+
+def test_static_to_dict_is_the_cli_json(cli):
+    deck = flexwing.models.patil_wing(set={"gravity.enabled": True, "wing.elements": 12})
+    r = flexwing.static(deck)
+    code, data, err = cli("static", "--set", "gravity.enabled=true", "--set", "wing.elements=12")
+    assert code == 0, err
+    assert r.to_dict() == data
+
+
+def test_modes_to_dict_is_the_cli_json(cli, tmp_path):
+    path = tmp_path / "wing.toml"
+    path.write_text(flexwing.models.patil_wing().text)
+    r = flexwing.modes(flexwing.Deck.load(path, set=["flight.speed=30"]), count=5, aero=True)
+    code, data, err = cli("modes", str(path), "--set", "flight.speed=30", "--count", "5", "--aero")
+    assert code == 0, err
+    assert r.to_dict() == data
+    np.testing.assert_array_equal(
+        r.eigenvalues, [complex(*m["eigenvalue"]) for m in data["modes"]]
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# Decks and their errors
+
+
+def test_dict_deck_equals_toml_deck():
+    import json
+
+    text = flexwing.models.patil_wing().text
+    # The same deck as a dict (via the TOML of the built-in deck, read by Python's tomllib).
+    tomllib = pytest.importorskip("tomllib")
+    data = tomllib.loads(text)
+    a = flexwing.modes(flexwing.Deck.from_dict(data), count=3)
+    b = flexwing.modes(flexwing.models.patil_wing(), count=3)
+    np.testing.assert_array_equal(a.eigenvalues, b.eigenvalues)
+    assert json.dumps(a.to_dict()["modes"]) == json.dumps(b.to_dict()["modes"])
+
+
+def test_wrong_field_in_a_dict_is_the_cli_error(tmp_path, cli):
+    """A dict with a wrong field raises the error the command line prints for the same deck."""
+    tomllib = pytest.importorskip("tomllib")
+    data = tomllib.loads(flexwing.models.patil_wing().text)
+    data["members"]["wing"]["section"]["GX"] = 1.0
+    path = tmp_path / "bad.toml"
+    with pytest.raises(flexwing.DeckError) as e:
+        flexwing.Deck.from_dict(data, name=str(path))
+    assert e.value.file == str(path)
+    assert e.value.field == "members.wing.section.GX"
+    assert "unknown field `GX`" in e.value.message
+    path.write_text(flexwing._native.toml_from_json(__import__("json").dumps(data), str(path)))
+    code, _, err = cli("static", str(path))
+    assert code != 0
+    assert err.strip() == f"error: {e.value}"
+
+
+def test_bad_override_and_bad_file_are_deck_errors():
+    with pytest.raises(flexwing.DeckError) as e:
+        flexwing.models.patil_wing(set={"wing.section.GJ": -1.0})
+    assert e.value.field == "members.wing.section.GJ"
+    assert str(e.value).startswith("models/patil-wing.toml: members.wing.section.GJ: ")
+    with pytest.raises(flexwing.DeckError) as e:
+        flexwing.Deck.load("/nonexistent/deck.toml")
+    assert e.value.file == "/nonexistent/deck.toml" and e.value.field == ""
+    with pytest.raises(flexwing.DeckError) as e:
+        flexwing.Deck.from_toml("title = ", name="x.toml")
+    assert e.value.field == "" and "line 1" in e.value.message
+    with pytest.raises(TypeError):
+        flexwing.models.patil_wing(set={"wing.section.GJ": float("nan")})
+
+
+def test_refusals_and_solver_failures_are_exceptions():
+    with pytest.raises(flexwing.AnalysisRefused):
+        flexwing.modes(count=1000)
+    with pytest.raises(flexwing.AnalysisRefused):
+        flexwing.flutter(speeds=(40, 20, 1))
+    with pytest.raises(flexwing.AnalysisRefused, match="flies free"):
+        flexwing.static(flexwing.models.patil_aircraft())
+    # A load far past what Newton can reach in one step with one iteration: not converged is
+    # an error, never a result.
+    deck = flexwing.models.patil_wing(
+        set={
+            "point_loads[0].point": "tip",
+            "point_loads[0].force": [0.0, 0.0, 2000.0],
+            "solver.max_iterations": 1,
+            "solver.load_steps": 1,
+            "solver.max_step_halvings": 0,
+        }
+    )
+    with pytest.raises(flexwing.SolveError, match="static solution failed"):
+        flexwing.static(deck)
+
+
+def test_deck_number_and_with_set():
+    deck = flexwing.models.patil_wing()
+    assert deck.number("wing.section.GJ") == 1.0e4  # Table 1
+    stiffer = deck.with_set({"wing.section.GJ": 2.0e4})
+    assert stiffer.number("wing.section.GJ") == 2.0e4
+    assert deck.number("wing.section.GJ") == 1.0e4
+
+
+# ---------------------------------------------------------------------------------------------
+# Pickling, processes, threads
+
+
+def test_decks_results_and_errors_pickle():
+    deck = flexwing.models.patil_wing(set={"wing.elements": 10})
+    assert pickle.loads(pickle.dumps(deck)) == deck
+    r = flexwing.modes(deck, count=3)
+    r2 = pickle.loads(pickle.dumps(r))
+    assert r2.to_dict() == r.to_dict()
+    np.testing.assert_array_equal(r2.shapes, r.shapes)
+    e = flexwing.DeckError("a.toml", "x.y", "bad")
+    e2 = pickle.loads(pickle.dumps(e))
+    assert (e2.file, e2.field, e2.message) == ("a.toml", "x.y", "bad")
+
+
+def _flutter_speed(deck):
+    return flexwing.flutter(deck, speeds=(25, 40, 1), linear=True).flutter_speed
+
+
+def test_decks_travel_to_worker_processes():
+    decks = [flexwing.models.patil_wing(set={"wing.section.GJ": gj}) for gj in (1.0e4, 1.5e4)]
+    with concurrent.futures.ProcessPoolExecutor(max_workers=2) as pool:
+        remote = list(pool.map(_flutter_speed, decks))
+    assert remote == [_flutter_speed(d) for d in decks]
+    assert abs(remote[0] - LINEAR_FLUTTER) < SWEEP_TOLERANCE
+    assert remote[1] > remote[0]  # a stiffer wing in torsion flutters later
+
+
+def test_the_gil_is_released_during_a_solve():
+    """While a sweep runs in one thread, the main thread keeps running Python."""
+    done = threading.Event()
+    result = {}
+
+    def work():
+        result["r"] = flexwing.flutter(speeds=(20, 45, 0.5), linear=False)
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    ticks = 0
+    while not done.is_set():
+        ticks += 1
+    t.join()
+    assert result["r"].flutter_speed is not None
+    # A sweep takes hundreds of milliseconds; a held GIL would leave the loop a handful of
+    # ticks (the switch interval is 5 ms), a released one runs it ~10^5-10^6 times.
+    assert ticks > 10_000, ticks

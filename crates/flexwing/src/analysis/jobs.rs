@@ -1,0 +1,302 @@
+//! The analyses as every front end runs them: from a deck to a result and its report.
+//!
+//! The CLI (`flexwing static|modes|flutter`) and the Python package call these functions and
+//! nothing else, so that the system options, the parameters read from the deck and the refusals
+//! are decided once, and the CLI's `--json` and Python's `to_dict()` are one schema: the
+//! serialisation of the `*Output` types here (the CLI adds only `output_folder`).
+
+use serde::Serialize;
+
+use crate::deck::{Deck, DeckError, SectionSummary};
+use crate::error::SolveError;
+use crate::flutter::{self, StabilityParams, StabilityResult};
+use crate::model::Model;
+use crate::modes::{self, Mode};
+use crate::report::{ModeReport, StabilityReport, StaticReport};
+use crate::static_solve::{self, SteadySolution};
+use crate::system::{System, SystemOptions};
+
+/// Why an analysis gave no result.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum JobError {
+    /// The deck is wrong: which file, which field, what is wrong.
+    #[error(transparent)]
+    Deck(#[from] DeckError),
+    /// The analysis does not apply to this model or request (e.g. a free-flying model in a
+    /// cantilever analysis, more modes than the model has).
+    #[error("{0}")]
+    Refused(String),
+    /// A solver failed: what was being done, and the solver's error.
+    #[error("{what}: {source}")]
+    Solve {
+        /// What was being computed, with the deck's name.
+        what: String,
+        /// The solver's error.
+        source: SolveError,
+    },
+}
+
+impl JobError {
+    fn solve(what: impl Into<String>) -> impl FnOnce(SolveError) -> Self {
+        let what = what.into();
+        move |source| Self::Solve { what, source }
+    }
+}
+
+/// A checked deck with its model and assembled system.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The deck as read (after overrides and edits).
+    pub deck: Deck,
+    /// The model meshed from it.
+    pub model: Model,
+    /// The system: layout, components and operating point.
+    pub system: System,
+    /// The options it was assembled with.
+    pub options: SystemOptions,
+}
+
+/// Check `deck`, mesh its model and assemble the system of a supported structure (a clamped
+/// one: a free-flying model's steady state is a trim, [`crate::trim`]), with or without the
+/// airloads; `plain_element` switches off the bending correction of `[solver]`.
+pub fn load(deck: Deck, aerodynamics: bool, plain_element: bool) -> Result<Loaded, JobError> {
+    let model = deck.to_model()?;
+    if model.is_free_flying() {
+        return Err(JobError::Refused(format!(
+            "{}: the model flies free (no clamped support, a [trim] table): its steady state is \
+             a trim. Use `flexwing trim` or `flexwing flight-modes`, or clamp it for a wing \
+             analysis (e.g. --set supports.root=clamped --set trim.enabled=false)",
+            deck.file_name()
+        )));
+    }
+    let mut options = deck.system_options(aerodynamics);
+    options.bending_correction &= !plain_element;
+    let system = System::with_options(&model, &options).map_err(|e| JobError::Solve {
+        what: format!("{}: cannot assemble the model", deck.file_name()),
+        source: SolveError::Model(e),
+    })?;
+    Ok(Loaded {
+        deck,
+        model,
+        system,
+        options,
+    })
+}
+
+/// The nonlinear steady state of a loaded deck under its loads, gravity and flight condition,
+/// with the deck's `[solver]` settings.
+pub fn steady_state(l: &Loaded) -> Result<SteadySolution, JobError> {
+    static_solve::solve(&l.system, &l.deck.steady_params(), None).map_err(JobError::solve(format!(
+        "{}: static solution failed",
+        l.deck.file_name()
+    )))
+}
+
+// ---------------------------------------------------------------------------------------------
+// static
+
+/// `static` as a user reads it: the deck's name, the [`StaticReport`] and the sections.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StaticOutput {
+    /// The deck's file name.
+    pub deck: String,
+    /// The steady state.
+    #[serde(flatten)]
+    pub report: StaticReport,
+    /// Each member's section as the solver uses it (after the deck's conversions).
+    pub sections: Vec<SectionSummary>,
+}
+
+/// The result of [`static_analysis`]: the solution (state vector and all) and its report.
+#[derive(Debug, Clone)]
+pub struct StaticRun {
+    /// The converged steady state.
+    pub solution: SteadySolution,
+    /// What a user reads.
+    pub output: StaticOutput,
+}
+
+/// The nonlinear static equilibrium of a loaded deck ([`load`] with or without airloads).
+///
+/// A statically unstable equilibrium is a result, with `output.report.instability` set: the
+/// caller decides whether that is an error (the CLI exits non-zero).
+pub fn static_analysis(l: &Loaded) -> Result<StaticRun, JobError> {
+    let solution = steady_state(l)?;
+    let output = StaticOutput {
+        deck: l.deck.file_name().to_owned(),
+        report: StaticReport::new(&l.model, &l.system, &solution),
+        sections: l.deck.section_summaries()?,
+    };
+    Ok(StaticRun { solution, output })
+}
+
+// ---------------------------------------------------------------------------------------------
+// modes
+
+/// What [`modes_analysis`] computes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModesRequest {
+    /// Number of oscillatory modes, lowest first.
+    pub count: usize,
+    /// Linearise about the nonlinear static equilibrium instead of the undeformed state.
+    pub deformed: bool,
+}
+
+/// `modes` as a user reads it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModesOutput {
+    /// The deck's file name.
+    pub deck: String,
+    /// "undeformed state" or "deformed static equilibrium".
+    pub about: &'static str,
+    /// Unknowns of the system.
+    pub unknowns: usize,
+    /// How many of `modes` (the first ones) are statically unstable real roots.
+    pub unstable_roots: usize,
+    /// The unstable real roots first, then the oscillatory modes by frequency.
+    pub modes: Vec<ModeReport>,
+}
+
+/// The result of [`modes_analysis`].
+#[derive(Debug, Clone)]
+pub struct ModesRun {
+    /// The state the system was linearised about.
+    pub x: Vec<f64>,
+    /// The unstable real roots first, then the oscillatory modes by frequency.
+    pub modes: Vec<Mode>,
+    /// What a user reads.
+    pub output: ModesOutput,
+}
+
+/// Natural (in vacuo) or aeroelastic (a system loaded with airloads) modes of a loaded deck.
+///
+/// Statically unstable real roots (s > 0) are not oscillatory modes; they are listed first and
+/// never dropped.
+pub fn modes_analysis(l: &Loaded, request: ModesRequest) -> Result<ModesRun, JobError> {
+    if l.options.aerodynamics {
+        l.deck.require_airspeed()?;
+    }
+    let count = request.count;
+    if count == 0 {
+        return Err(JobError::Refused("modes: ask for at least 1 mode".into()));
+    }
+    if 2 * count > l.system.len() {
+        return Err(JobError::Refused(format!(
+            "--count {count}: the model has only {} unknowns, so at most {} modes",
+            l.system.len(),
+            l.system.len() / 2
+        )));
+    }
+    let (x, about) = if request.deformed {
+        (steady_state(l)?.x, "deformed static equilibrium")
+    } else {
+        (l.system.initial_state(), "undeformed state")
+    };
+    let ms = modes::modes(&l.system, &x, count).map_err(JobError::solve(format!(
+        "modal solution failed (--count {count} modes of a mesh of {} elements{})",
+        l.system.n_elements(),
+        if l.system.n_elements() < count {
+            "; a coarse mesh has few modes: ask for fewer with --count or refine the mesh, \
+             e.g. --set MEMBER.elements=8"
+        } else {
+            ""
+        }
+    )))?;
+    let unstable = modes::unstable_real_roots_at(&l.system, l.system.operating_point(), &x)
+        .map_err(JobError::solve("the search for unstable real roots failed"))?;
+    let unstable_roots = unstable.len();
+    let modes: Vec<Mode> = unstable.into_iter().chain(ms).collect();
+    let output = ModesOutput {
+        deck: l.deck.file_name().to_owned(),
+        about,
+        unknowns: l.system.len(),
+        unstable_roots,
+        modes: ModeReport::list(&modes),
+    };
+    Ok(ModesRun { x, modes, output })
+}
+
+// ---------------------------------------------------------------------------------------------
+// flutter
+
+/// What [`flutter_analysis`] computes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlutterRequest {
+    /// Flight speeds of the sweep [m/s], increasing.
+    pub speeds: Vec<f64>,
+    /// Structural modes to track (the lowest in vacuo).
+    pub modes: usize,
+    /// Linearise about the undeformed state (the paper's linear analysis).
+    pub linear: bool,
+    /// Root angle of attack [deg] in place of the deck's `flight.root_aoa_deg`.
+    pub root_aoa_deg: Option<f64>,
+    /// The plain element (no bending correction).
+    pub plain_element: bool,
+}
+
+impl Default for FlutterRequest {
+    fn default() -> Self {
+        Self {
+            speeds: Vec::new(),
+            modes: StabilityParams::default().modes,
+            linear: false,
+            root_aoa_deg: None,
+            plain_element: false,
+        }
+    }
+}
+
+/// The result of [`flutter_analysis`].
+#[derive(Debug, Clone)]
+pub struct FlutterRun {
+    /// The deck with the request's edits, checked.
+    pub loaded: Loaded,
+    /// The system options of the sweep.
+    pub options: SystemOptions,
+    /// The sweep: tracked roots at every speed, crossings, failures.
+    pub result: StabilityResult,
+    /// What a user reads.
+    pub output: StabilityReport,
+}
+
+/// The speeds `from, from + step, ...` up to `to` (within 1e-9 of a step), checked:
+/// `from < to`, `step > 0`, all finite.
+pub fn speed_grid(from: f64, to: f64, step: f64) -> Result<Vec<f64>, JobError> {
+    if !(from.is_finite() && to.is_finite() && step.is_finite() && to > from && step > 0.0) {
+        return Err(JobError::Refused(format!(
+            "speeds: need finite FROM < TO and STEP > 0 (got {from}:{to}:{step})"
+        )));
+    }
+    let n = ((to - from) / step + 1e-9).floor() as usize;
+    Ok((0..=n).map(|i| from + step * i as f64).collect())
+}
+
+/// A stability sweep over flight speed with flutter and divergence detection, calling
+/// `progress(done, total)` after every speed.
+pub fn flutter_analysis(
+    mut deck: Deck,
+    request: &FlutterRequest,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<FlutterRun, JobError> {
+    if let Some(a) = request.root_aoa_deg {
+        deck.set_root_aoa_deg(a);
+    }
+    let loaded = load(deck, true, request.plain_element)?;
+    let params = StabilityParams {
+        speeds: request.speeds.clone(),
+        modes: request.modes,
+        linear: request.linear,
+        steady: loaded.deck.steady_params(),
+        ..Default::default()
+    };
+    let options = loaded.options;
+    let result = flutter::sweep_with_progress(&loaded.model, &options, &params, progress)
+        .map_err(JobError::solve("stability sweep failed"))?;
+    let output = StabilityReport::from(&result);
+    Ok(FlutterRun {
+        loaded,
+        options,
+        result,
+        output,
+    })
+}
