@@ -1,10 +1,9 @@
 //! `flexwing trim` and `flexwing flight-modes`: the free-flying aircraft (issue 9).
 
-use anyhow::{bail, Context, Result};
-use flexwing::analysis::flight::{FlightMode, FreeFlight, TrimSweep};
+use anyhow::{bail, Result};
+use flexwing::analysis::flight::TrimSweep;
 use flexwing::deck::{self, Deck};
-use flexwing::model::Model;
-use flexwing::system::Inputs;
+use flexwing::jobs;
 use serde_json::json;
 
 use crate::commands::{check_memory, emit, num, out_dir, read_deck};
@@ -12,12 +11,8 @@ use crate::plot::{self, Chart, Series, Style};
 use crate::table;
 use crate::{DeckArgs, FlightModesArgs, TrimArgs};
 
-/// A free-flying deck with its model and both systems.
-pub struct LoadedAircraft {
-    pub deck: Deck,
-    pub model: Model,
-    pub flight: FreeFlight,
-}
+/// A free-flying deck with its model and both systems ([`jobs::LoadedAircraft`]).
+pub use flexwing::jobs::LoadedAircraft;
 
 /// Read the deck (default: the built-in Patil aircraft) and load it ([`aircraft_from`]).
 pub fn load_aircraft(args: &DeckArgs) -> Result<LoadedAircraft> {
@@ -25,34 +20,18 @@ pub fn load_aircraft(args: &DeckArgs) -> Result<LoadedAircraft> {
     aircraft_from(read_deck(args, builtin)?, args)
 }
 
-/// Check the memory, build the model, check it flies free, build both systems.
+/// Check the memory, then build the model, check it flies free, build both systems
+/// ([`jobs::load_aircraft`]).
 pub fn aircraft_from(deck: Deck, args: &DeckArgs) -> Result<LoadedAircraft> {
     check_memory(&deck)?;
-    let model = deck.to_model()?;
-    if model.trim.is_none() {
-        bail!(
-            "{}: the model has no [trim]: trim and flight modes need a free-flying aircraft \
-             (no clamped support, a [trim] table naming the reference point and three controls)",
-            deck.file_name()
-        );
-    }
-    let mut options = deck.system_options(true);
-    options.bending_correction &= !args.plain_element;
-    let flight = FreeFlight::new(&model, &options)
-        .with_context(|| format!("{}: cannot assemble the aircraft", deck.file_name()))?;
-    Ok(LoadedAircraft {
-        deck,
-        model,
-        flight,
-    })
+    Ok(jobs::load_aircraft(deck, args.plain_element)?)
 }
 
-/// The speeds of `--speeds FROM:TO:STEP`, or the deck's flight speed.
-fn speeds_of(spec: &Option<String>, base: &Inputs) -> Result<Vec<f64>> {
-    match spec {
-        Some(s) => crate::flutter_cmd::parse_speeds(s),
-        None => Ok(vec![base.flight.speed()]),
-    }
+/// The speeds of `--speeds FROM:TO:STEP` (`None`: the deck's flight speed).
+fn speeds_of(spec: &Option<String>) -> Result<Option<Vec<f64>>> {
+    spec.as_deref()
+        .map(crate::flutter_cmd::parse_speeds)
+        .transpose()
 }
 
 fn opt(v: Option<f64>) -> String {
@@ -61,21 +40,15 @@ fn opt(v: Option<f64>) -> String {
 
 pub fn run_trim(args: &TrimArgs) -> Result<()> {
     let l = load_aircraft(&args.deck)?;
-    let base = l.flight.trim_system.operating_point().clone();
-    let speeds = speeds_of(&args.speeds, &base)?;
-    let sweep = l
-        .flight
-        .sweep(&l.model, &base, &speeds, &l.deck.steady_params());
+    let speeds = speeds_of(&args.speeds)?;
+    let run = jobs::trim_analysis(&l, speeds.as_deref());
+    let sweep = &run.sweep;
     let dir = out_dir(&args.deck.out, "trim")?;
-    write_trim_files(&dir, &sweep)?;
+    write_trim_files(&dir, sweep)?;
     table::commit_outputs()?;
     if args.deck.json {
-        let out = json!({
-            "deck": l.deck.file_name(),
-            "output_folder": dir.display().to_string(),
-            "points": sweep.points,
-            "failures": sweep.failures,
-        });
+        let mut out = serde_json::to_value(&run.output)?;
+        out["output_folder"] = json!(dir.display().to_string());
         emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
         let mut text = format!("{} ({}): trim\n", l.model.title, l.deck.file_name());
@@ -169,32 +142,9 @@ pub fn write_trim_files(dir: &std::path::Path, sweep: &TrimSweep) -> Result<()> 
     plot::draw_png_svg(dir, "trim", &chart)
 }
 
-/// The classical check (theory §10.2) of an aircraft: the rigid aircraft's quasi-steady trim, its
-/// stability derivatives and 4x4 longitudinal model, and the rigid-body model with the same
-/// section loads and the apparent mass. None if the model has no "elevator" and "thrust".
-fn rigid_reference(model: &Model, speed: f64) -> Option<serde_json::Value> {
-    use flexwing::aircraft::rigid;
-    let mut flight = rigid::SteadyFlight::from_model(model);
-    flight.speed = speed;
-    let check = rigid::classical_check(model, &flight, "elevator", "thrust").ok()?;
-    let (strip, lon, con) = (&check.strip_trim, &check.longitudinal, &check.consistent);
-    let pair = |w: f64, z: f64| json!({"frequency_rad_s": w, "damping_ratio": z});
-    Some(json!({
-        "trim": {"alpha_deg": strip.alpha.to_degrees(), "elevator_deg": strip.elevator.to_degrees(), "thrust_n": strip.thrust},
-        "derivatives": lon.derivatives,
-        "four_by_four": {
-            "phugoid": pair(lon.phugoid.omega_n, lon.phugoid.zeta),
-            "short_period": pair(lon.short_period.omega_n, lon.short_period.zeta),
-        },
-        "same_loads_rigid_body": {
-            "phugoid": pair(con.phugoid.omega_n, con.phugoid.zeta),
-            "short_period": pair(con.short_period.omega_n, con.short_period.zeta),
-        },
-    }))
-}
-
 /// Text of [`rigid_reference`].
-fn rigid_reference_text(r: &serde_json::Value) -> String {
+fn rigid_reference_text(r: &jobs::RigidAircraftReport) -> String {
+    let r = &serde_json::to_value(r).expect("a report serialises");
     let d = &r["derivatives"];
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
     let mut t = format!(
@@ -226,39 +176,19 @@ fn rigid_reference_text(r: &serde_json::Value) -> String {
     t
 }
 
-/// The JSON of one classified root.
-pub fn mode_json(m: &FlightMode) -> serde_json::Value {
-    json!({
-        "name": m.name.name(),
-        "frequency_rad_s": m.frequency_rad_s,
-        "damping_ratio": m.damping_ratio,
-        "eigenvalue": {"re": m.eigenvalue.re, "im": m.eigenvalue.im},
-        "description": m.description,
-        "rigid_fraction": m.rigid_fraction,
-    })
-}
-
 pub fn run_flight_modes(args: &FlightModesArgs) -> Result<()> {
     let l = load_aircraft(&args.deck)?;
-    let mut base = l.flight.trim_system.operating_point().clone();
-    if let Some(u) = args.speed {
-        base = base.at_speed(u);
-    }
-    let speeds = speeds_of(&args.speeds, &base)?;
-    let sweep = l
-        .flight
-        .sweep(&l.model, &base, &speeds, &l.deck.steady_params());
+    let speeds = match (args.speed, speeds_of(&args.speeds)?) {
+        (_, Some(range)) => Some(range),
+        (Some(u), None) => Some(vec![u]),
+        (None, None) => None,
+    };
+    let single = args.speeds.is_none();
+    let run = jobs::flight_modes_analysis(&l, speeds.as_deref(), args.count, single);
+    let all = &run.points;
     let dir = out_dir(&args.deck.out, "flight-modes")?;
-    let mut all = Vec::new();
-    let mut failures: Vec<serde_json::Value> = sweep.failures.iter().map(|f| json!(f)).collect();
-    for (p, t) in sweep.points.iter().zip(&sweep.states) {
-        match l.flight.flight_modes(t, args.count) {
-            Ok(ms) => all.push((p.clone(), ms)),
-            Err(e) => failures.push(json!({"speed_m_s": p.speed_m_s, "error": e.to_string()})),
-        }
-    }
     let mut rows = Vec::new();
-    for (p, ms) in &all {
+    for (p, ms) in all {
         for m in ms {
             rows.push(vec![
                 p.speed_m_s.to_string(),
@@ -304,34 +234,12 @@ pub fn run_flight_modes(args: &FlightModesArgs) -> Result<()> {
     plot::draw_png_svg(&dir, "roots", &chart)?;
     table::commit_outputs()?;
     if args.deck.json {
-        let points: Vec<serde_json::Value> = all
-            .iter()
-            .map(|(p, ms)| {
-                json!({
-                    "trim": p,
-                    "modes": ms.iter().map(mode_json).collect::<Vec<_>>(),
-                    "rigid_aircraft": rigid_reference(&l.model, p.speed_m_s),
-                })
-            })
-            .collect();
-        let out = if points.len() == 1 && args.speeds.is_none() {
-            let mut one = points[0].clone();
-            one["deck"] = json!(l.deck.file_name());
-            one["output_folder"] = json!(dir.display().to_string());
-            one["failures"] = json!(failures);
-            one
-        } else {
-            json!({
-                "deck": l.deck.file_name(),
-                "output_folder": dir.display().to_string(),
-                "points": points,
-                "failures": failures,
-            })
-        };
+        let mut out = serde_json::to_value(&run.output)?;
+        out["output_folder"] = json!(dir.display().to_string());
         emit(&format!("{}\n", serde_json::to_string_pretty(&out)?))?;
     } else {
         let mut text = format!("{} ({}): flight modes\n", l.model.title, l.deck.file_name());
-        for (p, ms) in &all {
+        for (p, ms) in all {
             text.push_str(&format!(
                 "\ntrim at {} m/s: root angle of attack {:.4} deg, elevator {} deg, thrust {} N\n",
                 num(p.speed_m_s),
@@ -356,12 +264,15 @@ pub fn run_flight_modes(args: &FlightModesArgs) -> Result<()> {
                 &["root", "s [1/s]", "|s| [rad/s]", "damping", "eigenvector"],
                 &rows,
             ));
-            if let Some(r) = rigid_reference(&l.model, p.speed_m_s) {
+            if let Some(r) = jobs::rigid_reference(&l.model, p.speed_m_s) {
                 text.push_str(&rigid_reference_text(&r));
             }
         }
-        for f in &failures {
-            text.push_str(&format!("FAILED: {f}\n"));
+        for f in run.output.failures() {
+            text.push_str(&format!(
+                "FAILED: {}\n",
+                serde_json::to_string(f).expect("a report serialises")
+            ));
         }
         text.push_str(&format!("wrote {}\n", dir.display()));
         emit(&text)?;

@@ -881,8 +881,12 @@ fn json_is_the_library_report() {
     let dir = temp_dir("jobs");
     let read = |overrides: &[&str]| {
         let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
-        flexwing::deck::read_str(flexwing::deck::PATIL_WING, flexwing::deck::PATIL_WING_NAME, &o)
-            .unwrap()
+        flexwing::deck::read_str(
+            flexwing::deck::PATIL_WING,
+            flexwing::deck::PATIL_WING_NAME,
+            &o,
+        )
+        .unwrap()
     };
 
     let l = jobs::load(read(&["gravity.enabled=true"]), true, false).unwrap();
@@ -911,6 +915,9 @@ fn json_is_the_library_report() {
     let lib = jobs::flutter_analysis(read(&[]), &request, &mut |_, _| {})
         .unwrap()
         .output;
-    let cli = json_without_folder(&["flutter", "--linear", "--speeds", "20:40:1", "--json"], &dir);
+    let cli = json_without_folder(
+        &["flutter", "--linear", "--speeds", "20:40:1", "--json"],
+        &dir,
+    );
     assert_eq!(serde_json::to_value(&lib).unwrap(), cli);
 }

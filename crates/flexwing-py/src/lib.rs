@@ -232,6 +232,77 @@ fn run_flutter(
     Ok((json, arrays))
 }
 
+/// `trim`: (report JSON, arrays).
+#[pyfunction]
+fn run_trim(
+    py: Python<'_>,
+    source: Source,
+    speeds: Option<Vec<f64>>,
+    plain_element: bool,
+) -> PyResult<(String, Bound<'_, PyDict>)> {
+    let run = detached(py, move || {
+        let a = jobs::load_aircraft(read(&source)?, plain_element)?;
+        Ok(jobs::trim_analysis(&a, speeds.as_deref()))
+    })?;
+    let json = serde_json::to_string(&run.output).expect("a report serialises");
+    let points = &run.sweep.points;
+    let column = |f: &dyn Fn(&flexwing::flight::TrimPoint) -> f64| -> Vec<f64> {
+        points.iter().map(f).collect()
+    };
+    let arrays = PyDict::new(py);
+    arrays.set_item("speeds", PyArray1::from_vec(py, column(&|p| p.speed_m_s)))?;
+    arrays.set_item(
+        "root_aoa_deg",
+        PyArray1::from_vec(py, column(&|p| p.root_aoa_deg)),
+    )?;
+    arrays.set_item(
+        "elevator_deg",
+        PyArray1::from_vec(py, column(&|p| p.elevator_deg.unwrap_or(f64::NAN))),
+    )?;
+    arrays.set_item(
+        "thrust_n",
+        PyArray1::from_vec(py, column(&|p| p.thrust_n.unwrap_or(f64::NAN))),
+    )?;
+    let tip: Vec<[f64; 3]> = points
+        .iter()
+        .map(|p| p.tip_displacement.unwrap_or([f64::NAN; 3]))
+        .collect();
+    arrays.set_item("tip_displacements", vectors(py, &tip))?;
+    Ok((json, arrays))
+}
+
+/// `flight-modes`: (report JSON, arrays).
+#[pyfunction]
+fn run_flight_modes(
+    py: Python<'_>,
+    source: Source,
+    speeds: Option<Vec<f64>>,
+    count: usize,
+    single: bool,
+    plain_element: bool,
+) -> PyResult<(String, Bound<'_, PyDict>)> {
+    let run = detached(py, move || {
+        let a = jobs::load_aircraft(read(&source)?, plain_element)?;
+        Ok(jobs::flight_modes_analysis(
+            &a,
+            speeds.as_deref(),
+            count,
+            single,
+        ))
+    })?;
+    let json = serde_json::to_string(&run.output).expect("a report serialises");
+    let arrays = PyDict::new(py);
+    let speeds: Vec<f64> = run.points.iter().map(|(p, _)| p.speed_m_s).collect();
+    arrays.set_item("speeds", PyArray1::from_vec(py, speeds))?;
+    let roots: Vec<Bound<'_, PyArray1<numpy::Complex64>>> = run
+        .points
+        .iter()
+        .map(|(_, ms)| PyArray1::from_vec(py, ms.iter().map(|m| m.eigenvalue).collect()))
+        .collect();
+    arrays.set_item("eigenvalues", roots)?;
+    Ok((json, arrays))
+}
+
 /// The speeds FROM, FROM + STEP, ... up to TO, as the command line's `--speeds FROM:TO:STEP`.
 #[pyfunction]
 fn speed_grid(py: Python<'_>, from: f64, to: f64, step: f64) -> PyResult<Vec<f64>> {
@@ -268,6 +339,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_static, m)?)?;
     m.add_function(wrap_pyfunction!(run_modes, m)?)?;
     m.add_function(wrap_pyfunction!(run_flutter, m)?)?;
+    m.add_function(wrap_pyfunction!(run_trim, m)?)?;
+    m.add_function(wrap_pyfunction!(run_flight_modes, m)?)?;
     m.add_function(wrap_pyfunction!(speed_grid, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_decks, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;

@@ -252,3 +252,50 @@ def test_the_gil_is_released_during_a_solve():
     # A sweep takes hundreds of milliseconds; a held GIL would leave the loop a handful of
     # ticks (the switch interval is 5 ms), a released one runs it ~10^5-10^6 times.
     assert ticks > 10_000, ticks
+
+
+# ---------------------------------------------------------------------------------------------
+# The free-flying aircraft
+
+
+def test_rigid_aircraft_flight_modes_are_table_4(cli):
+    """Phugoid and short period of the stiffened (x1e4) Patil aircraft at 25 m/s: flexwing's
+    Table 4 row (reproduce, REPORT.md: 0.2988 / 0.0930 and 5.2622 / 0.7446; the paper: 0.32 /
+    0.0702 and 5.47 / 0.91), and the same JSON as the command line."""
+    deck = flexwing.models.patil_aircraft(set={"structure.stiffness_factor": 1e4})
+    r = flexwing.flight_modes(deck)
+    phugoid, short = r.root("phugoid"), r.root("short_period")
+    assert abs(abs(phugoid) - 0.2988) < 5e-5 and abs(-phugoid.real / abs(phugoid) - 0.0930) < 5e-5
+    assert abs(abs(short) - 5.2622) < 5e-5 and abs(-short.real / abs(short) - 0.7446) < 5e-5
+    assert r.failures == []
+    code, data, err = cli("flight-modes", "--set", "structure.stiffness_factor=1e4")
+    assert code == 0, err
+    assert r.to_dict() == data
+    np.testing.assert_array_equal(
+        r.eigenvalues[0], [complex(m["eigenvalue"]["re"], m["eigenvalue"]["im"]) for m in data["modes"]]
+    )
+
+
+def test_trim_sweep_is_the_cli_json(cli):
+    r = flexwing.trim(speeds=(24, 26, 1))
+    code, data, err = cli("trim", "--speeds", "24:26:1")
+    assert code == 0, err
+    assert r.to_dict() == data
+    np.testing.assert_array_equal(r.speeds, [24.0, 25.0, 26.0])
+    # Less angle of attack at a higher speed (Fig. 10).
+    assert np.all(np.diff(r.root_aoa_deg) < 0)
+    # Level flight: the trimmed lift carries the weight, so the root AoA is positive.
+    assert np.all(r.root_aoa_deg > 0)
+
+
+def test_flight_modes_over_speeds_is_the_cli_json(cli):
+    r = flexwing.flight_modes(speeds=[24.0, 26.0], count=30)
+    code, data, err = cli("flight-modes", "--speeds", "24:26:2", "--count", "30")
+    assert code == 0, err
+    assert r.to_dict() == data
+    assert len(r.eigenvalues) == 2 and len(r.modes) == 2
+
+
+def test_a_clamped_wing_is_not_an_aircraft():
+    with pytest.raises(flexwing.AnalysisRefused, match="no \\[trim\\]"):
+        flexwing.trim(flexwing.models.patil_wing())

@@ -11,14 +11,18 @@ arrays are numpy arrays and whose ``to_dict()`` is the command's ``--json``::
 from . import models
 from ._native import version as _version
 from .analyses import (
+    FlightModesResult,
     FlutterResult,
     ModesResult,
     Result,
     StaticResult,
+    TrimResult,
+    flight_modes,
     flutter,
     modes,
     speed_grid,
     static,
+    trim,
 )
 from .deck import Deck
 from .errors import AnalysisRefused, DeckError, FlexwingError, SolveError
@@ -30,14 +34,18 @@ __all__ = [
     "Deck",
     "DeckError",
     "FlexwingError",
+    "FlightModesResult",
     "FlutterResult",
     "ModesResult",
     "Result",
     "SolveError",
     "StaticResult",
+    "TrimResult",
+    "flight_modes",
     "flutter",
     "models",
     "modes",
     "speed_grid",
     "static",
+    "trim",
 ]

@@ -9,7 +9,7 @@ import numpy as np
 
 from . import _native
 from .deck import Deck
-from .models import patil_wing
+from .models import patil_aircraft, patil_wing
 
 
 def _deck(deck):
@@ -169,3 +169,75 @@ def flutter(deck=None, *, speeds, modes=6, linear=False, alpha=None, plain_eleme
         bool(plain_element),
     )
     return FlutterResult(json.loads(text), arrays)
+
+
+def _aircraft(deck):
+    return patil_aircraft() if deck is None else _deck(deck)
+
+
+def _speeds(speeds):
+    if speeds is None:
+        return None
+    if isinstance(speeds, tuple) and len(speeds) == 3:
+        return list(speed_grid(*speeds))
+    return [float(u) for u in np.asarray(speeds, dtype=float).ravel()]
+
+
+class TrimResult(Result):
+    """Trims of the free-flying aircraft: ``speeds`` [m/s], ``root_aoa_deg``, ``elevator_deg``,
+    ``thrust_n`` (NaN where the aircraft has no such control) and ``tip_displacements``
+    (speeds x 3) of the trims that converged; ``failures`` lists the others."""
+
+    @property
+    def failures(self):
+        """Speeds that did not trim, with the reason: ``[(speed, message)]``."""
+        return [(f["speed_m_s"], f["error"]) for f in self._report["failures"]]
+
+
+class FlightModesResult(Result):
+    """Flight-dynamics roots about each trim: ``speeds`` and ``eigenvalues`` (a list of complex
+    arrays, one per speed), classified in ``modes`` (per speed, a list of dicts with ``name``,
+    ``eigenvalue``, ``frequency_rad_s``, ``damping_ratio``, ``description``)."""
+
+    def _points(self):
+        r = self._report
+        return [r] if "trim" in r else r["points"]
+
+    @property
+    def modes(self):
+        """Per speed, the classified roots."""
+        return [copy.deepcopy(p["modes"]) for p in self._points()]
+
+    def root(self, name, point=0):
+        """The eigenvalue of the named root (``"phugoid"``, ``"short_period"``, ...) at speed
+        number ``point``, or None."""
+        for m in self._points()[point]["modes"]:
+            if m["name"] == name:
+                return complex(m["eigenvalue"]["re"], m["eigenvalue"]["im"])
+        return None
+
+    @property
+    def failures(self):
+        """Speeds that failed, with the reason: ``[(speed, message)]``."""
+        return [(f["speed_m_s"], f["error"]) for f in self._report["failures"]]
+
+
+def trim(deck=None, *, speeds=None, plain_element=False):
+    """Trim the free-flying aircraft (``flexwing trim``; default deck: the Patil aircraft) at
+    the deck's flight speed, or at each of ``speeds`` (``(start, stop, step)`` or a list)."""
+    text, arrays = _native.run_trim(_aircraft(deck)._source(), _speeds(speeds), bool(plain_element))
+    return TrimResult(json.loads(text), arrays)
+
+
+def flight_modes(deck=None, *, speed=None, speeds=None, count=40, plain_element=False):
+    """Trim, then the flight-dynamics roots of the free aircraft (``flexwing flight-modes``),
+    each classified from its eigenvector. ``speed``: one speed in place of the deck's;
+    ``speeds``: a root locus over speed; ``count``: roots nearest the origin to compute."""
+    grid = _speeds(speeds)
+    single = grid is None
+    if grid is None and speed is not None:
+        grid = [float(speed)]
+    text, arrays = _native.run_flight_modes(
+        _aircraft(deck)._source(), grid, int(count), single, bool(plain_element)
+    )
+    return FlightModesResult(json.loads(text), arrays)

@@ -7,6 +7,8 @@
 
 use serde::Serialize;
 
+use crate::aircraft::rigid;
+use crate::analysis::flight::{FlightMode, FreeFlight, TrimFailure, TrimPoint, TrimSweep};
 use crate::deck::{Deck, DeckError, SectionSummary};
 use crate::error::SolveError;
 use crate::flutter::{self, StabilityParams, StabilityResult};
@@ -299,4 +301,308 @@ pub fn flutter_analysis(
         result,
         output,
     })
+}
+
+// ---------------------------------------------------------------------------------------------
+// the free-flying aircraft: trim and flight modes
+
+/// A checked free-flying deck with its model and both systems (trim, dynamics).
+#[derive(Debug, Clone)]
+pub struct LoadedAircraft {
+    /// The deck as read.
+    pub deck: Deck,
+    /// The model meshed from it.
+    pub model: Model,
+    /// The trim system and the free-free system of the dynamics.
+    pub flight: FreeFlight,
+}
+
+/// Check `deck`, mesh its model, check that it flies free (a `[trim]` table) and assemble both
+/// systems; `plain_element` switches off the bending correction.
+pub fn load_aircraft(deck: Deck, plain_element: bool) -> Result<LoadedAircraft, JobError> {
+    let model = deck.to_model()?;
+    if model.trim.is_none() {
+        return Err(JobError::Refused(format!(
+            "{}: the model has no [trim]: trim and flight modes need a free-flying aircraft \
+             (no clamped support, a [trim] table naming the reference point and three controls)",
+            deck.file_name()
+        )));
+    }
+    let mut options = deck.system_options(true);
+    options.bending_correction &= !plain_element;
+    let flight = FreeFlight::new(&model, &options).map_err(|e| JobError::Solve {
+        what: format!("{}: cannot assemble the aircraft", deck.file_name()),
+        source: SolveError::Model(e),
+    })?;
+    Ok(LoadedAircraft {
+        deck,
+        model,
+        flight,
+    })
+}
+
+/// `trim` as a user reads it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrimOutput {
+    /// The deck's file name.
+    pub deck: String,
+    /// Every speed that trimmed.
+    pub points: Vec<TrimPoint>,
+    /// Every speed that did not, with the reason.
+    pub failures: Vec<TrimFailure>,
+}
+
+/// The result of [`trim_analysis`].
+#[derive(Debug, Clone)]
+pub struct TrimRun {
+    /// The sweep, with the trimmed states.
+    pub sweep: TrimSweep,
+    /// What a user reads.
+    pub output: TrimOutput,
+}
+
+/// Trim the aircraft at each of `speeds` (the deck's flight speed if `None`), each speed
+/// continued from the last; a speed that fails is recorded and the sweep goes on.
+pub fn trim_analysis(a: &LoadedAircraft, speeds: Option<&[f64]>) -> TrimRun {
+    let base = a.flight.trim_system.operating_point().clone();
+    let speeds = speeds.map_or_else(|| vec![base.flight.speed()], <[f64]>::to_vec);
+    let sweep = a
+        .flight
+        .sweep(&a.model, &base, &speeds, &a.deck.steady_params());
+    let output = TrimOutput {
+        deck: a.deck.file_name().to_owned(),
+        points: sweep.points.clone(),
+        failures: sweep.failures.clone(),
+    };
+    TrimRun { sweep, output }
+}
+
+/// A flight-dynamics root as a user reads it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FlightModeReport {
+    /// phugoid, short_period, dutch_roll, roll, spiral, elastic, aero or neutral.
+    pub name: &'static str,
+    /// |s| [rad/s].
+    pub frequency_rad_s: f64,
+    /// −Re(s)/|s|.
+    pub damping_ratio: f64,
+    /// s [1/s].
+    pub eigenvalue: ComplexReport,
+    /// What the eigenvector shows.
+    pub description: String,
+    /// Share of the rigid-body states in the eigenvector.
+    pub rigid_fraction: f64,
+}
+
+/// A complex number as `{re, im}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ComplexReport {
+    /// Real part.
+    pub re: f64,
+    /// Imaginary part.
+    pub im: f64,
+}
+
+impl From<&FlightMode> for FlightModeReport {
+    fn from(m: &FlightMode) -> Self {
+        Self {
+            name: m.name.name(),
+            frequency_rad_s: m.frequency_rad_s,
+            damping_ratio: m.damping_ratio,
+            eigenvalue: ComplexReport {
+                re: m.eigenvalue.re,
+                im: m.eigenvalue.im,
+            },
+            description: m.description.clone(),
+            rigid_fraction: m.rigid_fraction,
+        }
+    }
+}
+
+/// Frequency and damping of a rigid-aircraft root pair.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PairReport {
+    /// Natural frequency [rad/s].
+    pub frequency_rad_s: f64,
+    /// Damping ratio.
+    pub damping_ratio: f64,
+}
+
+/// Phugoid and short period of a rigid-aircraft model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LongitudinalReport {
+    /// The phugoid.
+    pub phugoid: PairReport,
+    /// The short period.
+    pub short_period: PairReport,
+}
+
+/// The strip-theory trim of the rigid aircraft.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RigidTrimReport {
+    /// Angle of attack [deg].
+    pub alpha_deg: f64,
+    /// Elevator [deg].
+    pub elevator_deg: f64,
+    /// Thrust [N].
+    pub thrust_n: f64,
+}
+
+/// The classical check of an aircraft (theory §10.2): the rigid aircraft's quasi-steady trim,
+/// its stability derivatives and 4x4 longitudinal model, and the rigid-body model with the same
+/// section loads and the apparent mass.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RigidAircraftReport {
+    /// The strip-theory trim.
+    pub trim: RigidTrimReport,
+    /// The longitudinal stability derivatives.
+    pub derivatives: rigid::Derivatives,
+    /// The classical 4x4 longitudinal model.
+    pub four_by_four: LongitudinalReport,
+    /// The rigid body with the same loads as the beam model.
+    pub same_loads_rigid_body: LongitudinalReport,
+}
+
+/// [`RigidAircraftReport`] at `speed`, if the model has controls named "elevator" and "thrust".
+pub fn rigid_reference(model: &Model, speed: f64) -> Option<RigidAircraftReport> {
+    let mut flight = rigid::SteadyFlight::from_model(model);
+    flight.speed = speed;
+    let check = rigid::classical_check(model, &flight, "elevator", "thrust").ok()?;
+    let (strip, lon, con) = (&check.strip_trim, &check.longitudinal, &check.consistent);
+    let pair = |w: f64, z: f64| PairReport {
+        frequency_rad_s: w,
+        damping_ratio: z,
+    };
+    let longitudinal = |p: &rigid::ModePair, s: &rigid::ModePair| LongitudinalReport {
+        phugoid: pair(p.omega_n, p.zeta),
+        short_period: pair(s.omega_n, s.zeta),
+    };
+    Some(RigidAircraftReport {
+        trim: RigidTrimReport {
+            alpha_deg: strip.alpha.to_degrees(),
+            elevator_deg: strip.elevator.to_degrees(),
+            thrust_n: strip.thrust,
+        },
+        derivatives: lon.derivatives,
+        four_by_four: longitudinal(&lon.phugoid, &lon.short_period),
+        same_loads_rigid_body: longitudinal(&con.phugoid, &con.short_period),
+    })
+}
+
+/// The flight modes about one trim.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FlightModesPoint {
+    /// The trim.
+    pub trim: TrimPoint,
+    /// Its roots, classified.
+    pub modes: Vec<FlightModeReport>,
+    /// The rigid-aircraft reference at the same speed, if it applies.
+    pub rigid_aircraft: Option<RigidAircraftReport>,
+}
+
+/// A speed that did not trim, or whose roots failed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SpeedFailure {
+    /// Flight speed [m/s].
+    pub speed_m_s: f64,
+    /// Why.
+    pub error: String,
+}
+
+/// `flight-modes` as a user reads it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum FlightModesOutput {
+    /// One speed (the deck's, or the one asked for): the point's fields at the top level.
+    One {
+        /// The trim, its roots and the rigid reference.
+        #[serde(flatten)]
+        point: Box<FlightModesPoint>,
+        /// The deck's file name.
+        deck: String,
+        /// The speed, if it failed, with the reason.
+        failures: Vec<SpeedFailure>,
+    },
+    /// A range of speeds (or one speed that failed).
+    Many {
+        /// The deck's file name.
+        deck: String,
+        /// One entry per speed analysed.
+        points: Vec<FlightModesPoint>,
+        /// Speeds that failed, with the reason.
+        failures: Vec<SpeedFailure>,
+    },
+}
+
+impl FlightModesOutput {
+    /// The speeds that failed.
+    pub fn failures(&self) -> &[SpeedFailure] {
+        match self {
+            Self::One { failures, .. } | Self::Many { failures, .. } => failures,
+        }
+    }
+}
+
+/// The result of [`flight_modes_analysis`].
+#[derive(Debug, Clone)]
+pub struct FlightModesRun {
+    /// Each analysed trim with its roots (eigenvectors kept).
+    pub points: Vec<(TrimPoint, Vec<FlightMode>)>,
+    /// What a user reads.
+    pub output: FlightModesOutput,
+}
+
+/// Trim at each of `speeds` (default: the deck's flight speed), then the `count` roots nearest
+/// the origin of the free aircraft about each trim, classified from their eigenvectors. With
+/// `single` (one speed asked for, not a range) and a successful trim, the output is
+/// [`FlightModesOutput::One`].
+pub fn flight_modes_analysis(
+    a: &LoadedAircraft,
+    speeds: Option<&[f64]>,
+    count: usize,
+    single: bool,
+) -> FlightModesRun {
+    let trims = trim_analysis(a, speeds);
+    let mut failures: Vec<SpeedFailure> = trims
+        .sweep
+        .failures
+        .iter()
+        .map(|f| SpeedFailure {
+            speed_m_s: f.speed_m_s,
+            error: f.error.clone(),
+        })
+        .collect();
+    let mut points = Vec::new();
+    for (p, t) in trims.sweep.points.iter().zip(&trims.sweep.states) {
+        match a.flight.flight_modes(t, count) {
+            Ok(ms) => points.push((p.clone(), ms)),
+            Err(e) => failures.push(SpeedFailure {
+                speed_m_s: p.speed_m_s,
+                error: e.to_string(),
+            }),
+        }
+    }
+    let mut reports: Vec<FlightModesPoint> = points
+        .iter()
+        .map(|(p, ms)| FlightModesPoint {
+            trim: p.clone(),
+            modes: ms.iter().map(Into::into).collect(),
+            rigid_aircraft: rigid_reference(&a.model, p.speed_m_s),
+        })
+        .collect();
+    let deck = a.deck.file_name().to_owned();
+    let output = if single && reports.len() == 1 {
+        FlightModesOutput::One {
+            point: Box::new(reports.remove(0)),
+            deck,
+            failures,
+        }
+    } else {
+        FlightModesOutput::Many {
+            deck,
+            points: reports,
+            failures,
+        }
+    };
+    FlightModesRun { points, output }
 }
