@@ -15,7 +15,9 @@ use serde_json::json;
 
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
+use crate::vtk_out::{self, VtkOutput};
 use crate::{DeckArgs, ModesArgs, StaticArgs};
+use flexwing::vtk::FieldValue;
 
 /// A loaded deck with its model and system.
 pub struct Loaded {
@@ -433,6 +435,11 @@ pub fn run_static(args: &StaticArgs) -> Result<()> {
         &l.model.title,
         &shape_charts(&l, &sol.x, "static shape"),
     )?;
+    if args.vtk {
+        let vtk = VtkOutput::new(&dir, &l.model, &l.system)?;
+        vtk.state("static.vtu", &sol.x, &[])?;
+        vtk.collection("static", &[(0.0, "static.vtu".into())])?;
+    }
     table::commit_outputs()?;
     let tips: Vec<(String, usize)> = l
         .model
@@ -544,6 +551,9 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
     let ms: Vec<Mode> = unstable.iter().cloned().chain(ms).collect();
     let dir = out_dir(&args.deck.out, "modes")?;
     write_modes(&dir, &l, &ms)?;
+    if args.vtk {
+        write_mode_vtk(&dir, &l, &x, &ms)?;
+    }
     table::commit_outputs()?;
     if args.deck.json {
         let out = json!({"deck": l.deck.file_name(), "about": state, "unknowns": l.system.len(), "unstable_roots": unstable.len(), "modes": ModeReport::list(&ms), "output_folder": dir.display().to_string()});
@@ -587,6 +597,23 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
         ));
         text.push_str(&format!("wrote {}\n", dir.display()));
         emit(&text)?;
+    }
+    Ok(())
+}
+
+/// `--vtk`: every mode as an animation about the state `x` (`modeNN_PP.vtu`, `modeNN.pvd`).
+fn write_mode_vtk(dir: &Path, l: &Loaded, x: &[f64], ms: &[Mode]) -> Result<()> {
+    let vtk = VtkOutput::new(dir, &l.model, &l.system)?;
+    let width = vtk_out::digits(ms.len()).max(2);
+    for (k, m) in ms.iter().enumerate() {
+        let field = [FieldValue::new("frequency_rad_s", &[m.frequency])];
+        vtk.mode(
+            &format!("mode{:0width$}", k + 1),
+            x,
+            &m.vector,
+            m.eigenvalue,
+            &field,
+        )?;
     }
     Ok(())
 }

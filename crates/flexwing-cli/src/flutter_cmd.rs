@@ -18,7 +18,9 @@ use flexwing::system::{System, SystemOptions};
 use crate::commands::{emit, load_with, out_dir, BUILTIN_WING};
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
+use crate::vtk_out::VtkOutput;
 use crate::FlutterArgs;
+use flexwing::vtk::FieldValue;
 
 /// Parse FROM:TO:STEP into a list of speeds.
 pub fn parse_speeds(spec: &str) -> Result<Vec<f64>> {
@@ -71,11 +73,19 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     };
     let r = run_sweep(&l.model, &options, &params, args.deck.json)?;
     let dir = out_dir(&args.deck.out, "flutter")?;
-    let direct = if args.direct || !args.sensitivities.is_empty() {
-        Some(direct_points(args, &l, &options, &r)?)
+    let shown = args.direct || !args.sensitivities.is_empty();
+    let system = System::with_options(&l.model, &options)?;
+    let solved = if shown || args.vtk {
+        Some(direct_points(args, &l, &system, &options, &r)?)
     } else {
         None
     };
+    if args.vtk {
+        if let Some(d) = &solved {
+            write_crossing_vtk(&dir, &l.model, &system, &r, d)?;
+        }
+    }
+    let direct = solved.filter(|_| shown);
     write_vg(
         &dir,
         "vg",
@@ -154,10 +164,10 @@ const PARAMETER_STEP: f64 = 1e-6;
 fn direct_points(
     args: &FlutterArgs,
     l: &crate::commands::Loaded,
+    system: &System,
     options: &SystemOptions,
     r: &StabilityResult,
 ) -> Result<Vec<DirectPoint>> {
-    let system = System::with_options(&l.model, options)?;
     let point_params = PointParams {
         linear: args.linear,
         steady: SteadyParams {
@@ -166,8 +176,8 @@ fn direct_points(
         },
         ..Default::default()
     };
-    let points = flutter_point::solve_crossings(&system, point_params, r)?;
-    let solver = BoundarySolver::new(&system, point_params)?;
+    let points = flutter_point::solve_crossings(system, point_params, r)?;
+    let solver = BoundarySolver::new(system, point_params)?;
     // The deck text, for the parameters' values and their neighbours.
     let (text, name) = match &args.deck.deck {
         Some(p) => (
@@ -216,6 +226,40 @@ fn direct_points(
         });
     }
     Ok(out)
+}
+
+/// `--vtk`: the mode of every crossing solved directly, as an animation about the steady state
+/// at its speed (`crossingNN_PP.vtu`, `crossingNN.pvd`); a crossing whose direct solve failed is
+/// reported on stderr and has no files.
+fn write_crossing_vtk(
+    dir: &Path,
+    model: &flexwing::Model,
+    system: &System,
+    r: &StabilityResult,
+    d: &[DirectPoint],
+) -> Result<()> {
+    let vtk = VtkOutput::new(dir, model, system)?;
+    let width = crate::vtk_out::digits(d.len()).max(2);
+    for (k, (c, p)) in r.crossings.iter().zip(d).enumerate() {
+        let stem = format!("crossing{:0width$}", k + 1);
+        match &p.point {
+            Ok(b) => {
+                let field = [
+                    FieldValue::new("speed_m_s", &[b.speed]),
+                    FieldValue::new("frequency_rad_s", &[b.frequency]),
+                    FieldValue::new("onset", &[f64::from(u8::from(c.onset))]),
+                ];
+                let eigenvalue = nalgebra::Complex::new(0.0, b.frequency);
+                vtk.mode(&stem, &b.state, &b.vector, eigenvalue, &field)?;
+            }
+            Err(e) => eprintln!(
+                "warning: --vtk: no files for the {} at {:.2} m/s: its direct solve failed: {e}",
+                crossing_label(c),
+                c.speed
+            ),
+        }
+    }
+    Ok(())
 }
 
 fn crossing_label(c: &flutter::Crossing) -> String {

@@ -14,6 +14,7 @@ mod simulate_cmd;
 mod table;
 #[cfg(test)]
 mod test_support;
+mod vtk_out;
 
 use std::io::Write as _;
 use std::path::PathBuf;
@@ -121,6 +122,10 @@ pub struct DeckArgs {
 pub struct StaticArgs {
     #[command(flatten)]
     pub deck: DeckArgs,
+    /// Also write ParaView files (VTK XML): the beam as a ribbon of its chord, `.vtu` per
+    /// state and a `.pvd` collection, with `reference.vtu` (undeformed); see docs/paraview.md.
+    #[arg(long)]
+    pub vtk: bool,
 }
 
 #[derive(Args, Debug)]
@@ -136,6 +141,11 @@ pub struct ModesArgs {
     /// Include the airloads at the deck's flight condition (aeroelastic modes); default: in vacuo.
     #[arg(long)]
     pub aero: bool,
+    /// Also write ParaView files (VTK XML): each mode as an animation over one period
+    /// (`modeNN_PP.vtu`, `modeNN.pvd`) of the beam as a ribbon of its chord, with
+    /// `reference.vtu` (undeformed); see docs/paraview.md.
+    #[arg(long)]
+    pub vtk: bool,
 }
 
 #[derive(Args, Debug)]
@@ -164,6 +174,12 @@ pub struct FlutterArgs {
     /// e.g. `wing.section.GJ,wing.section.mu,wing.aero.lift_slope,flight.density`.
     #[arg(long, value_delimiter = ',', value_name = "PATH")]
     pub sensitivities: Vec<String>,
+    /// Also write ParaView files (VTK XML): the mode of each crossing, solved directly, as an
+    /// animation over one period about the steady state there (`crossingNN_PP.vtu`,
+    /// `crossingNN.pvd`, in the order of the crossing table), with `reference.vtu`; see
+    /// docs/paraview.md.
+    #[arg(long)]
+    pub vtk: bool,
 }
 
 #[derive(Args, Debug)]
@@ -276,6 +292,14 @@ pub struct SimulateArgs {
     /// a; frames/index.csv: frame number and time), for animation; at most 10 000 frames.
     #[arg(long, value_name = "K")]
     pub frames: Option<usize>,
+    /// Also write ParaView files (VTK XML): the ribbon of the chord every --vtk-every steps
+    /// (`simulate_NNNNNN.vtu`, `simulate.pvd` with the times), with `reference.vtu`
+    /// (undeformed); see docs/paraview.md.
+    #[arg(long)]
+    pub vtk: bool,
+    /// Steps between two --vtk frames (default 10); at most 10 000 frames.
+    #[arg(long, value_name = "K", requires = "vtk")]
+    pub vtk_every: Option<usize>,
     /// For a free-flying aircraft: the flight mode to release along (phugoid, short_period,
     /// dutch_roll, roll, spiral; default phugoid); the march starts from the trim.
     #[arg(long)]

@@ -13,7 +13,9 @@ use crate::commands::{
 };
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
+use crate::vtk_out::VtkOutput;
 use crate::SimulateArgs;
+use flexwing::vtk::FieldValue;
 
 /// Parse `--scheme`: alpha, alpha=R, midpoint, bdf2 or theta=T.
 pub fn parse_scheme(spec: &str) -> Result<Scheme> {
@@ -52,7 +54,10 @@ pub fn parse_scheme(spec: &str) -> Result<Scheme> {
 /// the steps: 1e7 steps of the 8-element wing take hours).
 pub const MAX_STEPS: usize = 10_000_000;
 
-/// Most shape frames of one run (`--frames`).
+/// Steps between two ParaView frames when `--vtk` is given without `--vtk-every`.
+const DEFAULT_VTK_EVERY: usize = 10;
+
+/// Most shape frames of one run (`--frames`, and `--vtk` frames).
 const MAX_FRAMES: usize = 10_000;
 
 /// Most points drawn per curve of the history plot; a longer history is thinned evenly (every
@@ -63,6 +68,8 @@ const MAX_PLOT_POINTS: usize = 20_000;
 /// words on the mode for the report.
 struct StartPoint {
     system: flexwing::system::System,
+    /// The model of `system` (for the --vtk ribbon).
+    model: flexwing::model::Model,
     inputs: flexwing::system::Inputs,
     x0: Vec<f64>,
     start: Vec<f64>,
@@ -103,6 +110,7 @@ fn wing_start(args: &SimulateArgs, mut deck: flexwing::deck::Deck) -> Result<Sta
         title_model: l.model.title.clone(),
         newton: l.deck.steady_params().newton,
         system: l.system,
+        model: l.model,
         x0,
         start,
     })
@@ -157,6 +165,7 @@ fn free_flight_start(args: &SimulateArgs, deck: flexwing::deck::Deck) -> Result<
         title_model: l.model.title.clone(),
         newton: params.newton,
         system: l.flight.dynamics.clone(),
+        model: l.model.clone(),
         x0: trim.steady.x.clone(),
         start,
     })
@@ -210,6 +219,19 @@ pub fn check_arguments(args: &SimulateArgs) -> Result<()> {
             bail!(
                 "--frames: {steps} steps every {k} steps is more than {MAX_FRAMES} frames; use a \
                  larger interval"
+            );
+        }
+    }
+    if args.vtk {
+        let k = args.vtk_every.unwrap_or(DEFAULT_VTK_EVERY);
+        if k == 0 {
+            bail!("--vtk-every: the interval between two ParaView frames must be at least 1 step");
+        }
+        let steps = march_length(args)?.0;
+        if args.tol.is_none() && steps / k + 1 > MAX_FRAMES {
+            bail!(
+                "--vtk-every: {steps} steps every {k} steps is more than {MAX_FRAMES} ParaView \
+                 frames; use a larger --vtk-every"
             );
         }
     }
@@ -399,6 +421,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     };
     let StartPoint {
         system,
+        model,
         inputs,
         x0,
         start,
@@ -522,6 +545,13 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             .with_context(|| format!("--frames: cannot create {}", frames_dir.display()))?;
     }
     let mut frame_index: Vec<Vec<f64>> = Vec::new();
+    let vtk = if args.vtk {
+        Some(VtkOutput::new(&dir, &model, &system)?)
+    } else {
+        None
+    };
+    let vtk_every = args.vtk_every.unwrap_or(DEFAULT_VTK_EVERY);
+    let mut vtk_index: Vec<(f64, String)> = Vec::new();
     let mut plotted: Vec<[f64; 3]> = Vec::new();
     let mut peaks: Vec<f64> = Vec::new();
     let mut write_error: Option<anyhow::Error> = None;
@@ -585,6 +615,18 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
                 }
             }
         }
+        if let Some(v) = &vtk {
+            if peaks.len().is_multiple_of(vtk_every)
+                && vtk_index.len() < MAX_FRAMES
+                && write_error.is_none()
+            {
+                let name = format!("simulate_{:06}.vtu", vtk_index.len());
+                match v.state(&name, x, &[FieldValue::new("TimeValue", &[t])]) {
+                    Ok(()) => vtk_index.push((t, name)),
+                    Err(err) => write_error = Some(err),
+                }
+            }
+        }
         if peaks.len().is_multiple_of(thin) {
             plotted.push([t, du[2], dth[0]]);
         }
@@ -612,6 +654,9 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     csv.finish()?;
     if let Some(w) = watched {
         w.finish()?;
+    }
+    if let Some(v) = &vtk {
+        v.collection("simulate", &vtk_index)?;
     }
     if args.frames.is_some() {
         table::write_csv(

@@ -45,6 +45,7 @@ pub mod scalar;
 pub mod section;
 pub mod solve;
 pub mod system;
+pub mod vtk;
 
 pub use analysis::{flight, flutter, flutter_boundary, flutter_point, lco, report, study};
 pub use solve::{eigen, modes, newton, static_solve, transient, trim};
