@@ -238,3 +238,43 @@ impl Ribbon {
         (hi - lo).max()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    #[test]
+    fn a_rigid_turn_turns_the_ribbon_and_keeps_its_width() {
+        // The Patil wing: 16 m along a1, chord 1 m along b2 = a2, reference axis at mid-chord.
+        let model = crate::presets::patil_wing(8);
+        let system = System::new(&model).unwrap();
+        let ribbon = Ribbon::new(&model);
+        assert_eq!(ribbon.points.len(), 27);
+        assert_eq!(ribbon.cells.len(), 16);
+        assert_eq!(ribbon.span(), 16.0);
+        assert_eq!(ribbon.points[3 * 8], Vector3::new(16.0, 0.5, 0.0));
+        assert_eq!(ribbon.points[3 * 8 + 1], Vector3::new(16.0, -0.5, 0.0));
+        // 30° nose up about a1 through the root: the free nodes' sections turn with it (the
+        // clamped root stays).
+        let turn = Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_6);
+        let x =
+            system.rigid_motion_state(system.operating_point(), turn.matrix(), &Vector3::zeros());
+        let s = ribbon.state(&system, &x).unwrap();
+        for p in 3..ribbon.points.len() {
+            let expected = turn * ribbon.points[p];
+            assert!((s.points[p] - expected).norm() < 1e-12, "{p}");
+            assert!(
+                (s.rotation[p] - Vector3::new(std::f64::consts::FRAC_PI_6, 0.0, 0.0)).norm()
+                    < 1e-12
+            );
+            assert_eq!(s.points[p], ribbon.points[p] + s.displacement[p]);
+        }
+        for p in 0..3 {
+            assert_eq!(s.displacement[p], Vector3::zeros());
+        }
+        // A state of another system is refused.
+        let short = vec![0.0; x.len() - 1];
+        assert!(ribbon.state(&system, &short).is_err());
+    }
+}
