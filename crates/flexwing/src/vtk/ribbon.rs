@@ -246,15 +246,17 @@ mod tests {
 
     #[test]
     fn a_rigid_turn_turns_the_ribbon_and_keeps_its_width() {
-        // The Patil wing: 16 m along a1, chord 1 m along b2 = a2, reference axis at mid-chord.
+        // The Patil wing's structure (the preset has no aerodynamic data): 16 m along a1, b2 =
+        // a2, so the ribbon is the default 5 % of 16 m = 0.8 m wide, centred on the axis.
         let model = crate::presets::patil_wing(8);
         let system = System::new(&model).unwrap();
         let ribbon = Ribbon::new(&model);
         assert_eq!(ribbon.points.len(), 27);
         assert_eq!(ribbon.cells.len(), 16);
         assert_eq!(ribbon.span(), 16.0);
-        assert_eq!(ribbon.points[3 * 8], Vector3::new(16.0, 0.5, 0.0));
-        assert_eq!(ribbon.points[3 * 8 + 1], Vector3::new(16.0, -0.5, 0.0));
+        assert_eq!(ribbon.points[3 * 8], Vector3::new(16.0, 0.4, 0.0));
+        assert_eq!(ribbon.points[3 * 8 + 1], Vector3::new(16.0, -0.4, 0.0));
+        assert!(ribbon.cells.iter().all(|c| c.width == 0.8));
         // 30° nose up about a1 through the root: the free nodes' sections turn with it (the
         // clamped root stays).
         let turn = Rotation3::from_axis_angle(&Vector3::x_axis(), std::f64::consts::FRAC_PI_6);
