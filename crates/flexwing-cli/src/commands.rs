@@ -13,7 +13,9 @@ use serde_json::json;
 
 use crate::plot::{self, Chart, Series, Style};
 use crate::table;
+use crate::vtk_out::{self, VtkOutput};
 use crate::{DeckArgs, ModesArgs, StaticArgs};
+use flexwing::vtk::FieldValue;
 
 /// A loaded deck with its model and system ([`flexwing::jobs::Loaded`]).
 pub use flexwing::jobs::Loaded;
@@ -410,6 +412,11 @@ pub fn run_static(args: &StaticArgs) -> Result<()> {
         &l.model.title,
         &shape_charts(&l, &sol.x, "static shape"),
     )?;
+    if args.vtk {
+        let vtk = VtkOutput::new(&dir, &l.model, &l.system)?;
+        vtk.state("static.vtu", &sol.x, &[])?;
+        vtk.collection("static", &[(0.0, "static.vtu".into())])?;
+    }
     table::commit_outputs()?;
     let tips: Vec<(String, usize)> = l
         .model
@@ -493,6 +500,9 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
     let (ms, state, n_unstable) = (&run.modes, run.output.about, run.output.unstable_roots);
     let dir = out_dir(&args.deck.out, "modes")?;
     write_modes(&dir, &l, ms)?;
+    if args.vtk {
+        write_mode_vtk(&dir, &l, &run.x, ms)?;
+    }
     table::commit_outputs()?;
     if args.deck.json {
         let mut out = serde_json::to_value(&run.output)?;
@@ -536,6 +546,23 @@ pub fn run_modes(args: &ModesArgs) -> Result<()> {
         ));
         text.push_str(&format!("wrote {}\n", dir.display()));
         emit(&text)?;
+    }
+    Ok(())
+}
+
+/// `--vtk`: every mode as an animation about the state `x` (`modeNN_PP.vtu`, `modeNN.pvd`).
+fn write_mode_vtk(dir: &Path, l: &Loaded, x: &[f64], ms: &[Mode]) -> Result<()> {
+    let vtk = VtkOutput::new(dir, &l.model, &l.system)?;
+    let width = vtk_out::digits(ms.len()).max(2);
+    for (k, m) in ms.iter().enumerate() {
+        let field = [FieldValue::new("frequency_rad_s", &[m.frequency])];
+        vtk.mode(
+            &format!("mode{:0width$}", k + 1),
+            x,
+            &m.vector,
+            m.eigenvalue,
+            &field,
+        )?;
     }
     Ok(())
 }

@@ -213,8 +213,42 @@ fn bench_flutter_point(c: &mut Criterion) {
     g.finish();
 }
 
+/// The analyses as the front ends call them (`flexwing::jobs`), from the deck text: the Rust
+/// side of the Python package's call overhead (crates/flexwing-py/bench/overhead.py times the
+/// same calls from Python; BENCHMARKS.md).
+fn bench_jobs(c: &mut Criterion) {
+    use flexwing::{deck, jobs};
+    faer::set_global_parallelism(faer::Par::Seq);
+    let read = || deck::read_str(deck::PATIL_WING, deck::PATIL_WING_NAME, &[]).unwrap();
+    let mut g = c.benchmark_group("jobs");
+    g.sample_size(20);
+    let request = jobs::FlutterRequest {
+        speeds: jobs::speed_grid(20.0, 40.0, 1.0).unwrap(),
+        linear: true,
+        ..Default::default()
+    };
+    g.bench_function("flutter_linear_8el_20_40_1", |b| {
+        b.iter(|| jobs::flutter_analysis(read(), &request, &mut |_, _| {}).unwrap())
+    });
+    g.bench_function("modes_8_8el", |b| {
+        b.iter(|| {
+            let l = jobs::load(read(), false, false).unwrap();
+            jobs::modes_analysis(
+                &l,
+                jobs::ModesRequest {
+                    count: 8,
+                    deformed: false,
+                },
+            )
+            .unwrap()
+        })
+    });
+    g.finish();
+}
+
 criterion_group!(
     benches,
+    bench_jobs,
     bench,
     bench_flutter_point,
     bench_stability,
