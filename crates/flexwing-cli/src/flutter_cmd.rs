@@ -82,7 +82,7 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     };
     if args.vtk {
         if let Some(d) = &solved {
-            write_crossing_vtk(&dir, &l.model, &system, &r, d)?;
+            write_crossing_vtk(&dir, &l.model, &system, r, d)?;
         }
     }
     let direct = solved.filter(|_| shown);
