@@ -309,10 +309,22 @@ pub fn write_output(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Res
         }
         pending.complete()
     })();
-    if result.is_err() {
-        WRITE_FAILED.store(true, Ordering::SeqCst);
+    match &result {
+        Ok(()) => WRITTEN
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push(path.to_owned()),
+        Err(_) => WRITE_FAILED.store(true, Ordering::SeqCst),
     }
     result
+}
+
+/// Every output file this process wrote, in order.
+static WRITTEN: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The output files this process has written so far, in the order they were written.
+pub fn written_files() -> Vec<PathBuf> {
+    WRITTEN.lock().unwrap_or_else(|e| e.into_inner()).clone()
 }
 
 /// Set when any output file of this process could not be written: the set is incomplete.
@@ -428,6 +440,22 @@ fn test_delay() {
     if ms > 0 {
         std::thread::sleep(std::time::Duration::from_millis(ms));
     }
+}
+
+/// The text of an output file written by this run: from the staging folder while its session
+/// has not committed it yet, else from `path`. `None` if there is no such file.
+pub fn read_output(path: &Path) -> Option<String> {
+    if let (Some(session), Some(name)) = (session_for(path), path.file_name()) {
+        let staged = session
+            .staged
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .contains(&name.to_owned());
+        if staged {
+            return fs::read_to_string(session.staging.join(name)).ok();
+        }
+    }
+    fs::read_to_string(path).ok()
 }
 
 /// The state of the output session of this process.

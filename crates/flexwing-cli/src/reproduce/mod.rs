@@ -4,6 +4,7 @@
 mod aircraft;
 mod angle_of_attack;
 mod dynamics;
+mod html;
 mod linear;
 mod stall_loops;
 mod structure;
@@ -84,45 +85,99 @@ fn pct(a: f64, b: f64) -> String {
     format!("{:+.2}", 100.0 * (a - b) / b)
 }
 
+/// Where each study ended: the length of the report and the number of files written.
+#[derive(Default)]
+struct Marks(Vec<(usize, usize)>);
+
+impl Marks {
+    fn record(&mut self, report: &str) {
+        self.0.push((report.len(), table::written_files().len()));
+    }
+
+    /// Each study's text with the SVG figures it drew (their text, read back from the staged
+    /// output), the report's title with nothing.
+    fn chunks(&self, report: &str) -> Vec<html::Chunk> {
+        let files = table::written_files();
+        let (mut text_from, mut files_from) = (0, 0);
+        let mut chunks = Vec::new();
+        for &(text_to, files_to) in &self.0 {
+            let figures = files[files_from..files_to]
+                .iter()
+                .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+                .filter_map(|p| {
+                    let name = p.file_name()?.to_string_lossy().into_owned();
+                    Some((name, table::read_output(p)?))
+                })
+                .collect();
+            chunks.push(html::Chunk {
+                markdown: report[text_from..text_to].to_owned(),
+                figures,
+            });
+            (text_from, files_from) = (text_to, files_to);
+        }
+        chunks
+    }
+}
+
 pub fn run(args: &ReproduceArgs) -> Result<()> {
     let dir = out_dir(&args.out, "reproduce")?;
     let mut report = String::from("# flexwing: reproduction of Patil, Hodges & Cesnik (2001)\n\n");
     let wing = args.study.as_deref().is_none_or(|s| s == "wing");
     let plane = args.study.as_deref().is_none_or(|s| s == "aircraft");
     let mut out = serde_json::Map::new();
+    // After each study: how far the report and the written files had got (REPORT.html puts
+    // the figures a study drew beside the text it wrote).
+    let mut marks = Marks::default();
     if wing {
         out.insert("table2".into(), table2(&dir, &mut report)?);
+        marks.record(&report);
         out.insert("fig4".into(), fig4(&dir, &mut report)?);
+        marks.record(&report);
         out.insert("table3".into(), table3(&dir, &mut report)?);
+        marks.record(&report);
         out.insert("fig7".into(), fig7(&dir, &mut report)?);
+        marks.record(&report);
         let (f2, tip_curves) = fig2(&dir, &mut report)?;
+        marks.record(&report);
         out.insert("fig2".into(), f2);
         let (f8, upward, downward) = tip_load_flutter(&dir, &mut report)?;
+        marks.record(&report);
         out.insert("fig8_fig9".into(), f8);
         out.insert(
             "fig6".into(),
             fig6(&dir, &mut report, &tip_curves, &upward, &downward)?,
         );
+        marks.record(&report);
     }
     if args.study.as_deref().is_none_or(|s| s == "dynamics") {
         out.insert("dynamics_lco".into(), dynamics::lco(&dir, &mut report)?);
+        marks.record(&report);
         out.insert("dynamics_gust".into(), dynamics::gust(&dir, &mut report)?);
+        marks.record(&report);
         out.insert(
             "dynamics_stall_loops".into(),
             stall_loops::loops(&dir, &mut report)?,
         );
+        marks.record(&report);
     }
     if plane {
         out.insert("table4".into(), aircraft::table4(&dir, &mut report)?);
+        marks.record(&report);
         out.insert(
             "fig10_fig11".into(),
             aircraft::fig10_fig11(&dir, &mut report)?,
         );
+        marks.record(&report);
         out.insert("fig12".into(), aircraft::fig12(&dir, &mut report)?);
+        marks.record(&report);
         out.insert("fig13".into(), aircraft::fig13(&dir, &mut report)?);
+        marks.record(&report);
         out.insert("fig14".into(), aircraft::fig14(&dir, &mut report)?);
+        marks.record(&report);
     }
     table::write_text(&dir.join("REPORT.md"), &report)?;
+    let page = html::render("flexwing: reproduce", &marks.chunks(&report));
+    table::write_text(&dir.join("REPORT.html"), &page)?;
     table::commit_outputs()?;
     if args.json {
         out.insert("output_folder".into(), json!(dir.display().to_string()));
