@@ -23,8 +23,7 @@ use crate::FlutterArgs;
 /// Parse FROM:TO:STEP into a list of speeds.
 pub fn parse_speeds(spec: &str) -> Result<Vec<f64>> {
     let (from, to, step) = crate::commands::check_sweep(spec)?;
-    let n = ((to - from) / step + 1e-9).floor() as usize;
-    Ok((0..=n).map(|i| from + step * i as f64).collect())
+    Ok(flutter::speed_grid(from, to, step))
 }
 
 /// Run a sweep with a progress bar on stderr.

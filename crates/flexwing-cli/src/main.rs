@@ -11,6 +11,7 @@ mod pitch_cmd;
 mod plot;
 mod reproduce;
 mod simulate_cmd;
+mod study_cmd;
 mod table;
 #[cfg(test)]
 mod test_support;
@@ -64,6 +65,54 @@ enum Command {
     FlightModes(FlightModesArgs),
     /// Run every study of the paper implemented so far and write tables and figures.
     Reproduce(ReproduceArgs),
+    /// Parameter study: one analysis (static, modes, flutter, trim) at every point of a grid,
+    /// a list or a Latin hypercube over deck numbers, in parallel, each finished point
+    /// appended to DIR/journal.csv at once (a rerun resumes), then DIR/results.csv and
+    /// DIR/results.parquet in point order (docs/study.md). `study merge DIR...` joins shards.
+    Study(StudyArgs),
+}
+
+#[derive(Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    pub merge: Option<StudyAction>,
+    /// The study file (TOML, docs/study.md).
+    pub study: Option<PathBuf>,
+    /// Run only slice I of N (1 <= I <= N): the points whose index is I-1 modulo N, e.g. one
+    /// task of a Slurm job array (`--shard $SLURM_ARRAY_TASK_ID/8` with `--array=1-8`), each
+    /// with its own --out; `flexwing study merge` joins them.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Output folder (default: out/study); running again with the same folder resumes.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Worker threads, one point each (default 0: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Print a machine-readable JSON summary on stdout (and no progress bar).
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum StudyAction {
+    /// Join the output folders of the shards of one study into one results.csv and
+    /// results.parquet, the same as a one-process run's.
+    Merge(StudyMergeArgs),
+}
+
+#[derive(Args, Debug)]
+pub struct StudyMergeArgs {
+    /// The --out folders of the shards.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Output folder (default: out/study-merged).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print a machine-readable JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(Args, Debug)]
@@ -420,6 +469,7 @@ fn output_folder(cli: &Command) -> (PathBuf, &'static str) {
         Command::Trim(a) => (&a.deck.out, "trim"),
         Command::FlightModes(a) => (&a.deck.out, "flight-modes"),
         Command::Reproduce(a) => (&a.out, "reproduce"),
+        Command::Study(a) => return (study_cmd::out_folder(a), "study"),
     };
     (
         given
@@ -449,7 +499,7 @@ fn check_arguments(cli: &Command) -> anyhow::Result<()> {
         Command::Pitch(a) => Some((&a.deck, commands::Work::Static)),
         Command::Trim(a) => Some((&a.deck, commands::Work::Static)),
         Command::FlightModes(a) => Some((&a.deck, commands::Work::Eigen)),
-        Command::Reproduce(_) => None,
+        Command::Reproduce(_) | Command::Study(_) => None,
     };
     if let Some((d, work)) = deck_args {
         commands::set_budget(work, d.max_memory.as_deref())?;
@@ -469,6 +519,7 @@ fn check_arguments(cli: &Command) -> anyhow::Result<()> {
             lco_cmd::check_arguments(a)?;
         }
         Command::Pitch(a) => pitch_cmd::check_arguments(a)?,
+        Command::Study(a) => study_cmd::check_arguments(a)?,
         Command::FlutterBoundary(a) => boundary_cmd::check_arguments(a)?,
         Command::Modes(a) => commands::check_mode_count("--count", a.count)?,
         Command::Trim(a) => {
@@ -504,6 +555,7 @@ fn run(command: Command) -> anyhow::Result<()> {
         Command::Lco(a) => lco_cmd::run(&a),
         Command::Pitch(a) => pitch_cmd::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
+        Command::Study(a) => study_cmd::run(&a),
     }
 }
 

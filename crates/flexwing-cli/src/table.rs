@@ -156,7 +156,7 @@ pub fn format_f64(v: f64) -> String {
 }
 
 /// Quote a CSV field if needed.
-fn csv_field(field: &str) -> std::borrow::Cow<'_, str> {
+pub fn csv_field(field: &str) -> std::borrow::Cow<'_, str> {
     if field.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", field.replace('"', "\"\"")).into()
     } else {

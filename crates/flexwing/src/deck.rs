@@ -24,7 +24,7 @@
 //! # Ok::<(), deck::DeckError>(())
 //! ```
 
-mod de;
+pub(crate) mod de;
 mod mesh;
 mod overrides;
 mod schema;
@@ -173,6 +173,18 @@ pub fn number_at(
     overrides: &[String],
     path: &str,
 ) -> Result<f64, DeckError> {
+    number_and_kind_at(text, file_name, overrides, path).map(|(v, _)| v)
+}
+
+/// The number at an override path like [`number_at`], and whether the deck writes it as an
+/// integer (`elements = 8`; such a field takes only integers, so a study varies it through
+/// whole values).
+pub fn number_and_kind_at(
+    text: &str,
+    file_name: &str,
+    overrides: &[String],
+    path: &str,
+) -> Result<(f64, bool), DeckError> {
     let root = overridden_tree(text, file_name, overrides)?;
     overrides::number_at(&root, path).map_err(|e| e.in_file(file_name))
 }

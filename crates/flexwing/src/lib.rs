@@ -46,7 +46,9 @@ pub mod section;
 pub mod solve;
 pub mod system;
 
-pub use analysis::{flight, flutter, flutter_boundary, flutter_point, lco, report, study};
+pub use analysis::{
+    flight, flutter, flutter_boundary, flutter_point, lco, param_study, report, study,
+};
 pub use solve::{eigen, modes, newton, static_solve, transient, trim};
 
 /// The types most programs need, in one import.

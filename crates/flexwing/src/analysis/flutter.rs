@@ -439,6 +439,13 @@ fn follow_root(
     }
 }
 
+/// The speeds FROM, FROM + STEP, ... up to TO (included when it falls on the grid, to 1e-9 of a
+/// step) of a sweep written `FROM:TO:STEP`; the caller checks that `step > 0` and `to > from`.
+pub fn speed_grid(from: f64, to: f64, step: f64) -> Vec<f64> {
+    let n = ((to - from) / step + 1e-9).floor() as usize;
+    (0..=n).map(|i| from + step * i as f64).collect()
+}
+
 /// Sweep the flight speed and find every flutter and divergence crossing.
 pub fn sweep(
     model: &Model,

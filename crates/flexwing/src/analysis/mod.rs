@@ -7,5 +7,6 @@ pub mod flutter;
 pub mod flutter_boundary;
 pub mod flutter_point;
 pub mod lco;
+pub mod param_study;
 pub mod report;
 pub mod study;

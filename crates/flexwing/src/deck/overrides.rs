@@ -182,8 +182,8 @@ fn apply_one(root: &mut Table, text: &str) -> Result<(), FieldError> {
 }
 
 /// The number at `path` (the override path notation, `wing.section.GJ` resolved under
-/// `members.` like an override) in a deck tree.
-pub(crate) fn number_at(root: &Table, path: &str) -> Result<f64, FieldError> {
+/// `members.` like an override) in a deck tree, and whether it is an integer.
+pub(crate) fn number_at(root: &Table, path: &str) -> Result<(f64, bool), FieldError> {
     let bad = |why: String| FieldError::new(path, why);
     let mut steps = parse_path(path).map_err(|why| bad(format!("malformed path: {why}")))?;
     resolve_member(root, &mut steps);
@@ -212,8 +212,8 @@ pub(crate) fn number_at(root: &Table, path: &str) -> Result<f64, FieldError> {
         })?);
     }
     match value {
-        Some(Value::Float(v)) => Ok(*v),
-        Some(Value::Integer(v)) => Ok(*v as f64),
+        Some(Value::Float(v)) => Ok((*v, false)),
+        Some(Value::Integer(v)) => Ok((*v as f64, true)),
         Some(v) => Err(bad(format!("`{here}` is {}, not a number", describe(v)))),
         None => Err(bad("empty path".into())),
     }
