@@ -183,6 +183,90 @@ points = ["tip"]
 }
 
 #[test]
+fn a_trim_point_is_what_flexwing_trim_finds() {
+    let dir = temp_dir("same-trim");
+    // The free-flying Patil aircraft (the default deck of a trim study) with two payloads.
+    std::fs::write(
+        dir.join("s.toml"),
+        r#"
+[design]
+type = "list"
+paths = ["lumped_masses[0].mass"]
+points = [[40.0], [50.0]]
+[analysis]
+type = "trim"
+"#,
+    )
+    .unwrap();
+    ok(&["study", "s.toml", "--out", "o"], &dir);
+    let r = rows(&read(dir.join("o/results.csv")));
+    assert_eq!(r.len(), 2);
+    for (row, mass) in r.iter().zip(["4e1", "5e1"]) {
+        let out = ok(
+            &[
+                "trim",
+                "--json",
+                "--set",
+                &format!("lumped_masses[0].mass={mass}"),
+                "--out",
+                "t",
+            ],
+            &dir,
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let p = &v["points"][0];
+        let value = |k: usize| row[k].parse::<f64>().unwrap();
+        assert_eq!(value(3), p["speed_m_s"].as_f64().unwrap());
+        assert_eq!(value(4), p["root_aoa_deg"].as_f64().unwrap());
+        assert_eq!(value(5), p["elevator_deg"].as_f64().unwrap());
+        assert_eq!(value(6), p["thrust_n"].as_f64().unwrap());
+        assert_eq!(value(7), p["tip_displacement"][2].as_f64().unwrap());
+    }
+    // The heavier aircraft trims at a higher angle of attack.
+    assert!(r[1][4].parse::<f64>().unwrap() > r[0][4].parse::<f64>().unwrap());
+}
+
+#[test]
+fn a_failed_point_is_recorded_with_its_reason_and_the_study_goes_on() {
+    let dir = temp_dir("failure");
+    // A tip load with one load step and 4 Newton iterations: 1 N and 2 N converge, 400 N
+    // cannot (the wing deflects several metres); each point's deck passes every check.
+    std::fs::write(
+        dir.join("s.toml"),
+        r#"
+set = ["solver.max_iterations=4", "solver.load_steps=1", "solver.max_step_halvings=0",
+       "point_loads[0].point=tip", "point_loads[0].force=[0.0, 0.0, 1.0]"]
+[design]
+type = "list"
+paths = ["point_loads[0].force[2]"]
+points = [[1.0], [400.0], [2.0]]
+[analysis]
+type = "static"
+points = ["tip"]
+"#,
+    )
+    .unwrap();
+    let out = ok(&["study", "s.toml", "--out", "o", "--json"], &dir);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((v["ok"].as_u64(), v["failed"].as_u64()), (Some(2), Some(1)));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("point 1 failed: Newton did not converge")
+    );
+    let csv = read(dir.join("o/results.csv"));
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 4);
+    assert!(
+        lines[2].starts_with("1,400,failed,,,,\"Newton did not converge: 4 iterations"),
+        "{csv}"
+    );
+    // Small loads: nearly linear, u3 doubles with the load (to 1e-3 relative: the nonlinear
+    // shortening of a 7-14 cm deflection of the 16 m wing gives 1.1e-4).
+    let u3 = |line: &str| line.split(',').nth(5).unwrap().parse::<f64>().unwrap();
+    assert!(u3(lines[1]) > 0.0);
+    assert!((u3(lines[3]) / u3(lines[1]) - 2.0).abs() < 1e-3, "{csv}");
+}
+
+#[test]
 fn three_shards_merged_equal_the_one_process_run() {
     let dir = temp_dir("shards");
     std::fs::write(dir.join("s.toml"), SMALL_FLUTTER).unwrap();

@@ -11,6 +11,7 @@ mod columnar;
 mod journal;
 
 use std::collections::BTreeMap;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -172,7 +173,12 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             .unwrap_or_else(|e| e.into_inner())
             .append(&line)?;
         if row.status == PointStatus::Failed {
-            bar.println(format!("point {} failed: {}", row.index, row.message));
+            let note = format!("warning: point {} failed: {}", row.index, row.message);
+            if bar.is_hidden() {
+                let _ = writeln!(std::io::stderr(), "{note}");
+            } else {
+                bar.println(note);
+            }
         }
         finished.lock().unwrap_or_else(|e| e.into_inner()).push(row);
         bar.inc(1);

@@ -15,7 +15,6 @@
 //!
 //! let spec = StudySpec::from_toml(
 //!     r#"
-//!     set = ["wing.elements=4"]
 //!     [design]
 //!     type = "grid"
 //!     params = [{ path = "wing.section.EI2", values = [1.0e4, 2.0e4] }]
@@ -27,9 +26,10 @@
 //! )?;
 //! let study = Study::new(spec, None)?;
 //! let row = study.run_point(1);
-//! // First flatwise bending of the 16 m cantilever, Euler-Bernoulli (beta L)^2 sqrt(EI/(mu L^4))
-//! // = 2.243 rad/s at EI2 = 2e4 (the 4-element mesh is within 0.5 %).
-//! assert!((row.outputs[0].unwrap() - 2.243).abs() < 0.01);
+//! // First flatwise bending of the 8-element Patil wing at its own EI2 = 2e4 N m^2: the
+//! // paper's Table 2 gives 2.247 rad/s.
+//! assert_eq!(study.points()[1], vec![2.0e4]);
+//! assert!((row.outputs[0].unwrap() - 2.247).abs() < 5e-4);
 //! # Ok::<(), flexwing::param_study::StudyError>(())
 //! ```
 
@@ -402,13 +402,24 @@ impl Study {
     }
 
     /// Compute point `i` (panics if `i >= self.len()`). A failure is a row with
-    /// [`PointStatus::Failed`] and the reason, never an error: a study goes on past it.
+    /// [`PointStatus::Failed`] and the reason, never an error: a study goes on past it (a
+    /// panic inside the analysis, a bug, is caught and recorded the same way).
     pub fn run_point(&self, i: usize) -> StudyRow {
-        let (status, outputs, message) = match self
-            .deck_at(i)
-            .map_err(|e| e.to_string())
-            .and_then(|d| point::run(&self.spec.analysis, &d, &self.columns))
-        {
+        let analyse = || {
+            self.deck_at(i)
+                .map_err(|e| e.to_string())
+                .and_then(|d| point::run(&self.spec.analysis, &d, &self.columns))
+        };
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(analyse))
+            .unwrap_or_else(|panic| {
+                let why = panic
+                    .downcast_ref::<String>()
+                    .map(String::as_str)
+                    .or_else(|| panic.downcast_ref::<&str>().copied())
+                    .unwrap_or("no message");
+                Err(format!("internal error (a bug, please report it): {why}"))
+            });
+        let (status, outputs, message) = match outcome {
             Ok(done) => (done.status, done.outputs, done.message),
             Err(why) => (PointStatus::Failed, vec![None; self.columns.len()], why),
         };
