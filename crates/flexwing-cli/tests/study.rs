@@ -524,3 +524,28 @@ fn the_parquet_file_holds_the_csv_values() {
         }
     }
 }
+
+#[test]
+fn a_folder_holding_another_study_or_shard_is_refused() {
+    let dir = temp_dir("other");
+    std::fs::write(dir.join("s.toml"), SMALL_FLUTTER).unwrap();
+    ok(&["study", "s.toml", "--shard", "1/3", "--out", "o"], &dir);
+    let before = read(dir.join("o/journal.csv"));
+    let other = SMALL_FLUTTER.replace("1.2e4]", "1.3e4]");
+    assert_ne!(other, SMALL_FLUTTER);
+    std::fs::write(dir.join("t.toml"), other).unwrap();
+    for args in [
+        ["study", "t.toml", "--shard", "1/3", "--out", "o"],
+        ["study", "s.toml", "--shard", "2/3", "--out", "o"],
+    ] {
+        let out = flexwing(&args, &dir);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("holds the run of another study or shard"),
+            "{err}"
+        );
+    }
+    // The folder's journal is untouched.
+    assert_eq!(read(dir.join("o/journal.csv")), before);
+}
