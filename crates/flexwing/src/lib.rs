@@ -47,7 +47,9 @@ pub mod solve;
 pub mod system;
 pub mod vtk;
 
-pub use analysis::{flight, flutter, flutter_boundary, flutter_point, jobs, lco, report, study};
+pub use analysis::{
+    flight, flutter, flutter_boundary, flutter_point, jobs, lco, param_study, report, study,
+};
 pub use solve::{eigen, modes, newton, static_solve, transient, trim};
 
 /// The types most programs need, in one import.

@@ -269,8 +269,7 @@ pub fn speed_grid(from: f64, to: f64, step: f64) -> Result<Vec<f64>, JobError> {
             "speeds: need finite FROM < TO and STEP > 0 (got {from}:{to}:{step})"
         )));
     }
-    let n = ((to - from) / step + 1e-9).floor() as usize;
-    Ok((0..=n).map(|i| from + step * i as f64).collect())
+    Ok(flutter::speed_grid(from, to, step))
 }
 
 /// A stability sweep over flight speed with flutter and divergence detection, calling

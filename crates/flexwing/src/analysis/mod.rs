@@ -8,5 +8,6 @@ pub mod flutter_boundary;
 pub mod flutter_point;
 pub mod jobs;
 pub mod lco;
+pub mod param_study;
 pub mod report;
 pub mod study;
