@@ -8,6 +8,7 @@
 
 use flexwing::deck::{self, Deck, DeckError};
 use flexwing::jobs::{self, JobError};
+use flexwing::param_study;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyRuntimeError;
@@ -303,6 +304,136 @@ fn run_flight_modes(
     Ok((json, arrays))
 }
 
+/// A checked parameter study (`flexwing study`): its points, and one point's analysis as the
+/// command line runs it. Built from the study text and its deck's text (`flexwing.Study`
+/// holds those, so that it pickles, and rebuilds this where it is unpickled).
+#[pyclass(module = "flexwing._native", frozen)]
+struct NativeStudy {
+    study: param_study::Study,
+}
+
+/// The Python exception of a study error: `flexwing.StudyError(file, field, message)`.
+fn study_err(py: Python<'_>, e: param_study::StudyError) -> PyErr {
+    let made = py
+        .import("flexwing.errors")
+        .and_then(|m| m.getattr("StudyError"))
+        .and_then(|c| c.call1((e.file, e.field, e.message)));
+    match made {
+        Ok(value) => PyErr::from_value(value),
+        Err(e) => e,
+    }
+}
+
+/// A study row as a dict: index, params, status, outputs (None where there is none), message.
+fn row_dict<'py>(py: Python<'py>, row: param_study::StudyRow) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("index", row.index)?;
+    d.set_item("params", row.params)?;
+    d.set_item("status", row.status.as_str())?;
+    d.set_item("outputs", row.outputs)?;
+    d.set_item("message", row.message)?;
+    Ok(d)
+}
+
+#[pymethods]
+impl NativeStudy {
+    /// Check a study (its text and name) against its deck (text and name; None for the built-in
+    /// deck), before any point runs.
+    #[new]
+    #[pyo3(signature = (text, name, deck=None))]
+    fn new(py: Python<'_>, text: String, name: String, deck: Option<(String, String)>) -> PyResult<Self> {
+        let study = py
+            .detach(move || {
+                let spec = param_study::StudySpec::from_toml(&text, &name)?;
+                param_study::Study::new(spec, deck.as_ref().map(|(t, n)| (t.as_str(), n.as_str())))
+            })
+            .map_err(|e| study_err(py, e))?;
+        Ok(Self { study })
+    }
+
+    /// The deck file the study names, relative to the study file (None: the built-in deck).
+    #[staticmethod]
+    fn deck_path(py: Python<'_>, text: &str, name: &str) -> PyResult<Option<String>> {
+        param_study::StudySpec::from_toml(text, name)
+            .map(|s| s.deck)
+            .map_err(|e| study_err(py, e))
+    }
+
+    fn __len__(&self) -> usize {
+        self.study.len()
+    }
+
+    /// The varied deck paths.
+    fn paths(&self) -> Vec<String> {
+        self.study.paths().to_vec()
+    }
+
+    /// The points: one list of values (per path) each.
+    fn points(&self) -> Vec<Vec<f64>> {
+        self.study.points().to_vec()
+    }
+
+    /// The names of the outputs of each point.
+    fn output_columns(&self) -> Vec<String> {
+        self.study.output_columns().to_vec()
+    }
+
+    /// The study's fingerprint (as the CLI's study.json records it).
+    fn fingerprint(&self) -> String {
+        self.study.fingerprint()
+    }
+
+    /// The indices of shard `index` of `count` (1-based, as `--shard I/N`).
+    fn shard_points(&self, py: Python<'_>, index: usize, count: usize) -> PyResult<Vec<usize>> {
+        let shard = param_study::Shard::parse(&format!("{index}/{count}")).map_err(|e| {
+            to_py_err(py, JobError::Refused(format!("shard: {e}")))
+        })?;
+        Ok(self.study.shard_points(shard))
+    }
+
+    /// Compute point `i`, with the GIL released: a failure is a row with status "failed".
+    fn run_point<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        if i >= self.study.len() {
+            return Err(to_py_err(
+                py,
+                JobError::Refused(format!("point {i}: the study has {} points", self.study.len())),
+            ));
+        }
+        let row = py.detach(|| self.study.run_point(i));
+        row_dict(py, row)
+    }
+
+    /// Compute the points `indices` on `threads` worker threads (0: one per core), with the
+    /// GIL released; rows in the order of `indices`.
+    #[pyo3(signature = (indices, threads=0))]
+    fn run<'py>(
+        &self,
+        py: Python<'py>,
+        indices: Vec<usize>,
+        threads: usize,
+    ) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        if let Some(&bad) = indices.iter().find(|&&i| i >= self.study.len()) {
+            return Err(to_py_err(
+                py,
+                JobError::Refused(format!("point {bad}: the study has {} points", self.study.len())),
+            ));
+        }
+        let rows = py.detach(|| {
+            let done = std::sync::Mutex::new(Vec::with_capacity(indices.len()));
+            let _ = self.study.run(&indices, threads, |row| {
+                done.lock().unwrap_or_else(|e| e.into_inner()).push(row);
+                Ok::<(), ()>(())
+            });
+            let mut rows = done.into_inner().unwrap_or_else(|e| e.into_inner());
+            let order: std::collections::HashMap<usize, usize> =
+                indices.iter().enumerate().map(|(k, &i)| (i, k)).collect();
+            rows.sort_by_key(|r| order[&r.index]);
+            rows
+        });
+        rows.into_iter().map(|r| row_dict(py, r)).collect()
+    }
+}
+
 /// The speeds FROM, FROM + STEP, ... up to TO, as the command line's `--speeds FROM:TO:STEP`.
 #[pyfunction]
 fn speed_grid(py: Python<'_>, from: f64, to: f64, step: f64) -> PyResult<Vec<f64>> {
@@ -339,6 +470,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_static, m)?)?;
     m.add_function(wrap_pyfunction!(run_modes, m)?)?;
     m.add_function(wrap_pyfunction!(run_flutter, m)?)?;
+    m.add_class::<NativeStudy>()?;
     m.add_function(wrap_pyfunction!(run_trim, m)?)?;
     m.add_function(wrap_pyfunction!(run_flight_modes, m)?)?;
     m.add_function(wrap_pyfunction!(speed_grid, m)?)?;

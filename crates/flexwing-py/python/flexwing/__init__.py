@@ -25,7 +25,8 @@ from .analyses import (
     trim,
 )
 from .deck import Deck
-from .errors import AnalysisRefused, DeckError, FlexwingError, SolveError
+from .errors import AnalysisRefused, DeckError, FlexwingError, SolveError, StudyError
+from .study import Study
 
 __version__ = _version()
 
@@ -40,6 +41,8 @@ __all__ = [
     "Result",
     "SolveError",
     "StaticResult",
+    "Study",
+    "StudyError",
     "TrimResult",
     "flight_modes",
     "flutter",

@@ -28,6 +28,14 @@ class DeckError(FlexwingError, ValueError):
         return (DeckError, (self.file, self.field, self.message))
 
 
+class StudyError(DeckError):
+    """A study file is wrong (or its deck): which file, which field (``design.params[0].path``),
+    what is wrong; raised before any point runs."""
+
+    def __reduce__(self):
+        return (StudyError, (self.file, self.field, self.message))
+
+
 class AnalysisRefused(FlexwingError, ValueError):
     """The analysis does not apply to this model or request (a free-flying model in a wing
     analysis, more modes than the model has, speeds out of order)."""
