@@ -341,7 +341,12 @@ impl NativeStudy {
     /// deck), before any point runs.
     #[new]
     #[pyo3(signature = (text, name, deck=None))]
-    fn new(py: Python<'_>, text: String, name: String, deck: Option<(String, String)>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        text: String,
+        name: String,
+        deck: Option<(String, String)>,
+    ) -> PyResult<Self> {
         let study = py
             .detach(move || {
                 let spec = param_study::StudySpec::from_toml(&text, &name)?;
@@ -385,9 +390,8 @@ impl NativeStudy {
 
     /// The indices of shard `index` of `count` (1-based, as `--shard I/N`).
     fn shard_points(&self, py: Python<'_>, index: usize, count: usize) -> PyResult<Vec<usize>> {
-        let shard = param_study::Shard::parse(&format!("{index}/{count}")).map_err(|e| {
-            to_py_err(py, JobError::Refused(format!("shard: {e}")))
-        })?;
+        let shard = param_study::Shard::parse(&format!("{index}/{count}"))
+            .map_err(|e| to_py_err(py, JobError::Refused(format!("shard: {e}"))))?;
         Ok(self.study.shard_points(shard))
     }
 
@@ -396,7 +400,10 @@ impl NativeStudy {
         if i >= self.study.len() {
             return Err(to_py_err(
                 py,
-                JobError::Refused(format!("point {i}: the study has {} points", self.study.len())),
+                JobError::Refused(format!(
+                    "point {i}: the study has {} points",
+                    self.study.len()
+                )),
             ));
         }
         let row = py.detach(|| self.study.run_point(i));
@@ -415,7 +422,10 @@ impl NativeStudy {
         if let Some(&bad) = indices.iter().find(|&&i| i >= self.study.len()) {
             return Err(to_py_err(
                 py,
-                JobError::Refused(format!("point {bad}: the study has {} points", self.study.len())),
+                JobError::Refused(format!(
+                    "point {bad}: the study has {} points",
+                    self.study.len()
+                )),
             ));
         }
         let rows = py.detach(|| {
