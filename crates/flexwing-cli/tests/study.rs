@@ -249,14 +249,17 @@ points = ["tip"]
     let out = ok(&["study", "s.toml", "--out", "o", "--json"], &dir);
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!((v["ok"].as_u64(), v["failed"].as_u64()), (Some(2), Some(1)));
-    assert!(
-        String::from_utf8_lossy(&out.stderr).contains("point 1 failed: Newton did not converge")
-    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains(
+        "point 1 failed: models/patil-wing.toml: static solution failed: Newton did not converge"
+    ));
     let csv = read(dir.join("o/results.csv"));
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines.len(), 4);
     assert!(
-        lines[2].starts_with("1,400,failed,,,,\"Newton did not converge: 4 iterations"),
+        lines[2].starts_with(
+            "1,400,failed,,,,\"models/patil-wing.toml: static solution failed: Newton did not \
+             converge: 4 iterations"
+        ),
         "{csv}"
     );
     // Small loads: nearly linear, u3 doubles with the load (to 1e-3 relative: the nonlinear

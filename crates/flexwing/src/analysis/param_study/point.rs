@@ -1,14 +1,12 @@
 //! The analysis of one point: its output columns, the checks against the base model, and the
-//! run on one point's deck, each the same computation as the CLI command of the same name.
+//! run on one point's deck by the [`crate::jobs`] function of the CLI command of the same name.
 
 use super::{Analysis, PointStatus};
-use crate::analysis::flight::FreeFlight;
 use crate::deck::Deck;
-use crate::flutter::{self, InstabilityKind, StabilityParams};
+use crate::flutter::{self, InstabilityKind};
+use crate::jobs;
 use crate::model::Model;
 use crate::study::first_flutter_onset;
-use crate::system::System;
-use crate::{modes, static_solve};
 
 /// A computed point.
 pub(super) struct Done {
@@ -118,53 +116,61 @@ pub(super) fn check_analysis(
     }
 }
 
-/// Run the analysis on one point's deck; Err is a failed point with its reason.
+/// Run the analysis on one point's deck through [`crate::jobs`] (the functions the CLI
+/// commands and the Python package call); Err is a failed point with its reason.
 pub(super) fn run(analysis: &Analysis, deck: &Deck, columns: &[String]) -> Result<Done, String> {
-    let model = deck.to_model().map_err(|e| e.to_string())?;
     let done = |outputs: Vec<Option<f64>>| Done {
         status: PointStatus::Ok,
         outputs,
         message: String::new(),
     };
-    let text = |e: crate::error::SolveError| e.to_string();
+    let text = |e: jobs::JobError| e.to_string();
     match analysis {
         Analysis::Static { points } => {
-            let system = System::with_options(&model, &deck.system_options(true))
-                .map_err(|e| e.to_string())?;
-            let sol = static_solve::solve(&system, &deck.steady_params(), None).map_err(text)?;
-            let named = named_points(&model);
-            let outputs = static_points(points, &model)
+            let l = jobs::load(deck.clone(), true, false).map_err(text)?;
+            let run = jobs::static_analysis(&l).map_err(text)?;
+            let named = &run.output.report.points;
+            let outputs = static_points(points, &l.model)
                 .iter()
                 .flat_map(|p| {
-                    let j = named.iter().find(|(n, _)| n == p).map(|(_, j)| *j);
-                    let u = j.map(|j| system.node_state(&sol.x, j).u);
+                    let u = named.iter().find(|k| &k.point == p).map(|k| k.displacement);
                     (0..3).map(move |k| u.map(|u| u[k]))
                 })
                 .collect();
-            Ok(done(outputs))
+            let mut d = done(outputs);
+            if let Some(i) = &run.output.report.instability {
+                d.message = format!("statically unstable: {i}");
+            }
+            Ok(d)
         }
         Analysis::Modes {
             count,
             deformed,
             aero,
         } => {
-            let system = System::with_options(&model, &deck.system_options(*aero))
-                .map_err(|e| e.to_string())?;
-            let x = if *deformed {
-                static_solve::solve(&system, &deck.steady_params(), None)
-                    .map_err(text)?
-                    .x
-            } else {
-                system.initial_state()
+            let l = jobs::load(deck.clone(), *aero, false).map_err(text)?;
+            let request = jobs::ModesRequest {
+                count: *count,
+                deformed: *deformed,
             };
-            let ms = modes::modes(&system, &x, *count).map_err(text)?;
-            let mut outputs: Vec<Option<f64>> = ms.iter().map(|m| Some(m.frequency)).collect();
+            let run = jobs::modes_analysis(&l, request).map_err(text)?;
+            // The oscillatory modes; statically unstable real roots (listed first) are noted.
+            let unstable = run.output.unstable_roots;
+            let mut outputs: Vec<Option<f64>> = run.modes[unstable..]
+                .iter()
+                .map(|m| Some(m.frequency))
+                .collect();
             let found = outputs.len();
             outputs.resize(columns.len(), None);
             let mut d = done(outputs);
-            if found < *count {
-                d.message = format!("only {found} of {count} modes found");
+            let mut notes = Vec::new();
+            if unstable > 0 {
+                notes.push(format!("{unstable} statically unstable real root(s)"));
             }
+            if found < *count {
+                notes.push(format!("only {found} of {count} modes found"));
+            }
+            d.message = notes.join("; ");
             Ok(d)
         }
         Analysis::Flutter {
@@ -174,14 +180,15 @@ pub(super) fn run(analysis: &Analysis, deck: &Deck, columns: &[String]) -> Resul
             linear,
             modes,
         } => {
-            let params = StabilityParams {
+            let request = jobs::FlutterRequest {
                 speeds: flutter::speed_grid(*from, *to, *step),
                 modes: *modes,
                 linear: *linear,
-                steady: deck.steady_params(),
                 ..Default::default()
             };
-            let r = flutter::sweep(&model, &deck.system_options(true), &params).map_err(text)?;
+            let r = jobs::flutter_analysis(deck.clone(), &request, &mut |_, _| {})
+                .map_err(text)?
+                .result;
             let onset = first_flutter_onset(&r);
             let divergence = r
                 .crossings
@@ -223,11 +230,9 @@ pub(super) fn run(analysis: &Analysis, deck: &Deck, columns: &[String]) -> Resul
             })
         }
         Analysis::Trim { speed } => {
-            let flight =
-                FreeFlight::new(&model, &deck.system_options(true)).map_err(|e| e.to_string())?;
-            let base = flight.trim_system.operating_point().clone();
-            let u = speed.unwrap_or_else(|| base.flight.speed());
-            let sweep = flight.sweep(&model, &base, &[u], &deck.steady_params());
+            let a = jobs::load_aircraft(deck.clone(), false).map_err(text)?;
+            let speeds = speed.map(|u| vec![u]);
+            let sweep = jobs::trim_analysis(&a, speeds.as_deref()).sweep;
             match (sweep.points.first(), sweep.failures.first()) {
                 (Some(p), _) => Ok(done(vec![
                     Some(p.speed_m_s),
