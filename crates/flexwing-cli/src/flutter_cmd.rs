@@ -8,12 +8,8 @@ use flexwing::report::StabilityReport;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde_json::json;
 
-use flexwing::flutter_point::{
-    self, BoundaryPoint, BoundarySensitivity, BoundarySolver, PointParams,
-};
-use flexwing::static_solve::SteadyParams;
-use flexwing::system::{System, SystemOptions};
-use flexwing::{deck, jobs};
+use flexwing::jobs;
+use flexwing::system::System;
 
 use crate::commands::{emit, out_dir, BUILTIN_WING};
 use crate::plot::{self, Chart, Series, Style};
@@ -76,7 +72,7 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     let shown = args.direct || !args.sensitivities.is_empty();
     let system = System::with_options(&l.model, options)?;
     let solved = if shown || args.vtk {
-        Some(direct_points(args, l, &system, options, r)?)
+        Some(direct_points(args, &run, &request, &system)?)
     } else {
         None
     };
@@ -149,36 +145,17 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     Ok(())
 }
 
-/// A crossing solved directly, with its sensitivities (if asked).
-pub struct DirectPoint {
-    pub point: Result<BoundaryPoint, String>,
-    /// (parameter path, its value, derivatives or why not).
-    pub sensitivities: Vec<(String, f64, Result<BoundarySensitivity, String>)>,
-}
+/// A crossing solved directly, with its sensitivities ([`jobs::DirectPoint`]).
+pub use flexwing::jobs::DirectPoint;
 
-/// Relative step of the parameter neighbours of the adjoint (central differences of exact
-/// residuals; 1e-6 keeps truncation and rounding both below 1e-9 relative on the wing).
-const PARAMETER_STEP: f64 = 1e-6;
-
-/// Solve each crossing of the sweep directly, and its sensitivities to `--sensitivities`.
+/// Solve each crossing of the sweep directly, and its sensitivities to `--sensitivities`
+/// ([`jobs::direct_points`] on the deck's text).
 fn direct_points(
     args: &FlutterArgs,
-    l: &crate::commands::Loaded,
+    run: &jobs::FlutterRun,
+    request: &jobs::FlutterRequest,
     system: &System,
-    options: &SystemOptions,
-    r: &StabilityResult,
 ) -> Result<Vec<DirectPoint>> {
-    let point_params = PointParams {
-        linear: args.linear,
-        steady: SteadyParams {
-            check_stability: false,
-            ..l.deck.steady_params()
-        },
-        ..Default::default()
-    };
-    let points = flutter_point::solve_crossings(system, point_params, r)?;
-    let solver = BoundarySolver::new(system, point_params)?;
-    // The deck text, for the parameters' values and their neighbours.
     let (text, name) = match &args.deck.deck {
         Some(p) => (
             std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?,
@@ -186,46 +163,18 @@ fn direct_points(
         ),
         None => (BUILTIN_WING.0.to_string(), BUILTIN_WING.1.to_string()),
     };
-    // --alpha is one more override, before the parameter's: a sensitivity to the root angle
-    // itself perturbs it about --alpha (set after the overrides, it overwrote the perturbation
-    // and the derivative came out zero).
-    let mut base = args.deck.overrides.clone();
-    if let Some(a) = args.alpha {
-        base.push(format!("flight.root_aoa_deg={a:e}"));
-    }
-    let system_at = |path: &str, value: f64| -> Result<System> {
-        let mut o = base.clone();
-        o.push(format!("{path}={value:e}"));
-        let deck = deck::read_str(&text, &name, &o)?;
-        Ok(System::with_options(&deck.to_model()?, options)?)
+    let source = jobs::DeckSource {
+        text,
+        name,
+        overrides: args.deck.overrides.clone(),
     };
-    let mut values = Vec::new();
-    for path in &args.sensitivities {
-        values.push((path.clone(), deck::number_at(&text, &name, &base, path)?));
-    }
-    let mut out = Vec::new();
-    for p in points {
-        let mut sens = Vec::new();
-        if let Ok(point) = &p {
-            let adjoint = solver.adjoint(point).map_err(|e| e.to_string());
-            for (path, value) in &values {
-                let h = PARAMETER_STEP * if *value == 0.0 { 1.0 } else { value.abs() };
-                let d = adjoint.as_ref().map_err(Clone::clone).and_then(|a| {
-                    let minus = system_at(path, value - h).map_err(|e| format!("{e:#}"))?;
-                    let plus = system_at(path, value + h).map_err(|e| format!("{e:#}"))?;
-                    solver
-                        .sensitivity(a, &minus, &plus, h)
-                        .map_err(|e| e.to_string())
-                });
-                sens.push((path.clone(), *value, d));
-            }
-        }
-        out.push(DirectPoint {
-            point: p.map_err(|e| e.to_string()),
-            sensitivities: sens,
-        });
-    }
-    Ok(out)
+    Ok(jobs::direct_points(
+        run,
+        request,
+        system,
+        &source,
+        &args.sensitivities,
+    )?)
 }
 
 /// `--vtk`: the mode of every crossing solved directly, as an animation about the steady state
@@ -263,14 +212,7 @@ fn write_crossing_vtk(
 }
 
 fn crossing_label(c: &flutter::Crossing) -> String {
-    format!(
-        "{} {}",
-        match c.kind {
-            InstabilityKind::Flutter => "flutter",
-            InstabilityKind::Divergence => "divergence",
-        },
-        if c.onset { "onset" } else { "offset" }
-    )
+    jobs::boundary_label(c)
 }
 
 /// Markdown tables of the direct points and their sensitivities.
@@ -342,26 +284,7 @@ fn direct_table(r: &StabilityResult, d: &[DirectPoint]) -> String {
 }
 
 fn direct_json(r: &StabilityResult, d: &[DirectPoint]) -> serde_json::Value {
-    json!(r
-        .crossings
-        .iter()
-        .zip(d)
-        .map(|(c, p)| {
-            let sens: Vec<serde_json::Value> = p
-                .sensitivities
-                .iter()
-                .map(|(path, value, s)| match s {
-                    Ok(s) => json!({"parameter": path, "value": value,
-                        "d_speed": s.speed, "d_frequency": s.frequency}),
-                    Err(e) => json!({"parameter": path, "value": value, "error": e}),
-                })
-                .collect();
-            match &p.point {
-                Ok(b) => json!({"boundary": crossing_label(c), "point": b, "sensitivities": sens}),
-                Err(e) => json!({"boundary": crossing_label(c), "error": e}),
-            }
-        })
-        .collect::<Vec<_>>())
+    serde_json::to_value(jobs::direct_reports(r, d)).expect("a report serialises")
 }
 
 fn write_direct_csv(dir: &Path, r: &StabilityResult, d: &[DirectPoint]) -> Result<()> {

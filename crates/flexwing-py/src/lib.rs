@@ -193,9 +193,11 @@ fn run_modes(
     Ok((json, arrays))
 }
 
-/// `flutter`: (report JSON, arrays).
+/// `flutter`: (report JSON, arrays); with `direct` (or sensitivities) the crossings are also
+/// solved directly, as `flutter --direct --sensitivities`, under the report's `direct`.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (source, speeds, modes, linear, root_aoa_deg, plain_element, direct=false, sensitivities=Vec::new()))]
 fn run_flutter(
     py: Python<'_>,
     source: Source,
@@ -204,6 +206,8 @@ fn run_flutter(
     linear: bool,
     root_aoa_deg: Option<f64>,
     plain_element: bool,
+    direct: bool,
+    sensitivities: Vec<String>,
 ) -> PyResult<(String, Bound<'_, PyDict>)> {
     let request = jobs::FlutterRequest {
         speeds,
@@ -212,10 +216,32 @@ fn run_flutter(
         root_aoa_deg,
         plain_element,
     };
-    let run = detached(py, move || {
-        jobs::flutter_analysis(read(&source)?, &request, &mut |_, _| {})
+    let (run, direct) = detached(py, move || {
+        let run = jobs::flutter_analysis(read(&source)?, &request, &mut |_, _| {})?;
+        let direct = if direct || !sensitivities.is_empty() {
+            let system = flexwing::system::System::with_options(&run.loaded.model, &run.options)
+                .map_err(|e| JobError::Solve {
+                    what: "cannot assemble the model".into(),
+                    source: flexwing::SolveError::Model(e),
+                })?;
+            let (text, name, overrides) = source;
+            let deck = jobs::DeckSource {
+                text,
+                name,
+                overrides,
+            };
+            let points = jobs::direct_points(&run, &request, &system, &deck, &sensitivities)?;
+            Some(jobs::direct_reports(&run.result, &points))
+        } else {
+            None
+        };
+        Ok((run, direct))
     })?;
-    let json = serde_json::to_string(&run.output).expect("a report serialises");
+    let mut report = serde_json::to_value(&run.output).expect("a report serialises");
+    if let Some(d) = direct {
+        report["direct"] = serde_json::to_value(d).expect("a report serialises");
+    }
+    let json = report.to_string();
     let points = &run.result.points;
     let tracked = points.first().map_or(0, |p| p.eigenvalues.len());
     let roots: Vec<numpy::Complex64> = points

@@ -299,3 +299,28 @@ def test_flight_modes_over_speeds_is_the_cli_json(cli):
 def test_a_clamped_wing_is_not_an_aircraft():
     with pytest.raises(flexwing.AnalysisRefused, match="no \\[trim\\]"):
         flexwing.trim(flexwing.models.patil_wing())
+
+
+def test_direct_flutter_point_and_its_sensitivity(cli):
+    """The direct solve gives docs/theory-notes.md's linear flutter point to round-off, the
+    adjoint dU/dGJ equals a central difference of two direct solves, and the report is the
+    CLI's `flutter --direct --sensitivities` JSON."""
+    r = flexwing.flutter(speeds=(20, 40, 1), linear=True, sensitivities=["wing.section.GJ"])
+    onset = [d for d in r.direct if d["boundary"] == "flutter onset"][0]
+    assert abs(onset["point"]["speed"] - LINEAR_FLUTTER) < 1e-8
+    assert abs(onset["point"]["frequency"] - LINEAR_FLUTTER_FREQUENCY) < 1e-8
+    code, data, err = cli("flutter", "--linear", "--speeds", "20:40:1",
+                          "--sensitivities", "wing.section.GJ")
+    assert code == 0, err
+    assert r.to_dict() == data
+    (s,) = onset["sensitivities"]
+    assert s["parameter"] == "wing.section.GJ" and s["value"] == 1.0e4
+
+    def speed_at(gj):
+        deck = flexwing.models.patil_wing(set={"wing.section.GJ": gj})
+        d = flexwing.flutter(deck, speeds=(20, 40, 1), linear=True, direct=True).direct
+        return [x for x in d if x["boundary"] == "flutter onset"][0]["point"]["speed"]
+
+    h = 10.0  # 1e-3 of GJ: the central difference's truncation is O(h^2), ~1e-7 relative
+    fd = (speed_at(1.0e4 + h) - speed_at(1.0e4 - h)) / (2 * h)
+    assert abs(s["d_speed"] - fd) < 1e-5 * abs(fd)

@@ -115,6 +115,14 @@ class FlutterResult(Result):
         return [(f["speed"], f["error"]) for f in self._report["failures"]]
 
     @property
+    def direct(self):
+        """The crossings solved directly (``direct=True``), in the order of ``crossings``: dicts
+        with ``boundary``, ``point`` (``speed``, ``frequency``, ``state``, ``vector``, ...) and
+        ``sensitivities`` (``parameter``, ``value``, ``d_speed``, ``d_frequency``), or
+        ``error``. Empty without ``direct``."""
+        return copy.deepcopy(self._report.get("direct", []))
+
+    @property
     def warnings(self):
         """What the sweep could not settle."""
         return list(self._report["warnings"])
@@ -148,13 +156,27 @@ def speed_grid(start, stop, step):
     return np.array(_native.speed_grid(float(start), float(stop), float(step)))
 
 
-def flutter(deck=None, *, speeds, modes=6, linear=False, alpha=None, plain_element=False):
+def flutter(
+    deck=None,
+    *,
+    speeds,
+    modes=6,
+    linear=False,
+    alpha=None,
+    plain_element=False,
+    direct=False,
+    sensitivities=(),
+):
     """Aeroelastic stability against flight speed (``flexwing flutter``): the V-g data and the
     flutter and divergence speeds, each refined to 0.01 m/s.
 
     ``speeds``: ``(start, stop, step)`` as the command line's ``--speeds``, or the speeds
     themselves (increasing). ``alpha``: root angle of attack [deg] in place of the deck's.
     ``linear``: linearise about the undeformed state (the paper's linear analysis).
+    ``direct``: also solve every crossing directly (``flutter --direct``: Newton on the steady
+    state, the eigen-condition and the vector together, to round-off); ``sensitivities``: deck
+    paths whose derivatives of the boundary speed and frequency the adjoint gives
+    (``--sensitivities``; implies ``direct``). Both land in ``result.direct``.
     """
     if isinstance(speeds, tuple) and len(speeds) == 3:
         grid = list(speed_grid(*speeds))
@@ -167,6 +189,8 @@ def flutter(deck=None, *, speeds, modes=6, linear=False, alpha=None, plain_eleme
         bool(linear),
         None if alpha is None else float(alpha),
         bool(plain_element),
+        bool(direct),
+        [str(p) for p in sensitivities],
     )
     return FlutterResult(json.loads(text), arrays)
 

@@ -9,12 +9,14 @@ use serde::Serialize;
 
 use crate::aircraft::rigid;
 use crate::analysis::flight::{FlightMode, FreeFlight, TrimFailure, TrimPoint, TrimSweep};
-use crate::deck::{Deck, DeckError, SectionSummary};
+use crate::deck::{self, Deck, DeckError, SectionSummary};
 use crate::error::SolveError;
 use crate::flutter::{self, StabilityParams, StabilityResult};
+use crate::flutter_point::{self, BoundaryPoint, BoundarySensitivity, BoundarySolver, PointParams};
 use crate::model::Model;
 use crate::modes::{self, Mode};
 use crate::report::{ModeReport, StabilityReport, StaticReport};
+use crate::static_solve::SteadyParams;
 use crate::static_solve::{self, SteadySolution};
 use crate::system::{System, SystemOptions};
 
@@ -604,4 +606,181 @@ pub fn flight_modes_analysis(
         }
     };
     FlightModesRun { points, output }
+}
+
+// ---------------------------------------------------------------------------------------------
+// direct flutter and divergence points, and their sensitivities
+
+/// A deck as its text, file name and overrides: what a sensitivity perturbs (each parameter's
+/// neighbours are the same deck with one more override).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeckSource {
+    /// The TOML text.
+    pub text: String,
+    /// The file name its errors carry.
+    pub name: String,
+    /// The overrides (`path=value`), before the request's own edits.
+    pub overrides: Vec<String>,
+}
+
+/// Relative step of the parameter neighbours of the adjoint (central differences of exact
+/// residuals; 1e-6 keeps truncation and rounding both below 1e-9 relative on the wing).
+pub const PARAMETER_STEP: f64 = 1e-6;
+
+/// A crossing of a sweep solved directly, with its sensitivities.
+#[derive(Debug, Clone)]
+pub struct DirectPoint {
+    /// The boundary point, or why the direct solve failed.
+    pub point: Result<BoundaryPoint, String>,
+    /// (parameter path, its value, the derivatives of speed and frequency or why not).
+    pub sensitivities: Vec<(String, f64, Result<BoundarySensitivity, String>)>,
+}
+
+/// Solve every crossing of a sweep directly (Newton on the steady state, the eigen-condition
+/// and the vector together) on `system` (the sweep's), and the derivatives of its speed and
+/// frequency with respect to each of `parameters` (override paths of `source`) by the adjoint.
+pub fn direct_points(
+    run: &FlutterRun,
+    request: &FlutterRequest,
+    system: &System,
+    source: &DeckSource,
+    parameters: &[String],
+) -> Result<Vec<DirectPoint>, JobError> {
+    let point_params = PointParams {
+        linear: request.linear,
+        steady: SteadyParams {
+            check_stability: false,
+            ..run.loaded.deck.steady_params()
+        },
+        ..Default::default()
+    };
+    let failed = JobError::solve("direct boundary solve failed");
+    let points =
+        flutter_point::solve_crossings(system, point_params, &run.result).map_err(failed)?;
+    let solver = BoundarySolver::new(system, point_params)
+        .map_err(JobError::solve("direct boundary solve failed"))?;
+    // The root angle of the request is one more override, before the parameter's: a
+    // sensitivity to the root angle itself perturbs it about the request's value.
+    let mut base = source.overrides.clone();
+    if let Some(a) = request.root_aoa_deg {
+        base.push(format!("flight.root_aoa_deg={a:e}"));
+    }
+    let options = run.options;
+    let system_at = |path: &str, value: f64| -> Result<System, String> {
+        let mut o = base.clone();
+        o.push(format!("{path}={value:e}"));
+        let deck = deck::read_str(&source.text, &source.name, &o).map_err(|e| e.to_string())?;
+        let model = deck.to_model().map_err(|e| e.to_string())?;
+        System::with_options(&model, &options).map_err(|e| e.to_string())
+    };
+    let mut values = Vec::new();
+    for path in parameters {
+        values.push((
+            path.clone(),
+            deck::number_at(&source.text, &source.name, &base, path)?,
+        ));
+    }
+    let mut out = Vec::new();
+    for p in points {
+        let mut sensitivities = Vec::new();
+        if let Ok(point) = &p {
+            let adjoint = solver.adjoint(point).map_err(|e| e.to_string());
+            for (path, value) in &values {
+                let h = PARAMETER_STEP * if *value == 0.0 { 1.0 } else { value.abs() };
+                let d = adjoint.as_ref().map_err(Clone::clone).and_then(|a| {
+                    let minus = system_at(path, value - h)?;
+                    let plus = system_at(path, value + h)?;
+                    solver
+                        .sensitivity(a, &minus, &plus, h)
+                        .map_err(|e| e.to_string())
+                });
+                sensitivities.push((path.clone(), *value, d));
+            }
+        }
+        out.push(DirectPoint {
+            point: p.map_err(|e| e.to_string()),
+            sensitivities,
+        });
+    }
+    Ok(out)
+}
+
+/// "flutter onset", "divergence offset", ...: the name of a crossing.
+pub fn boundary_label(c: &flutter::Crossing) -> String {
+    format!(
+        "{} {}",
+        match c.kind {
+            flutter::InstabilityKind::Flutter => "flutter",
+            flutter::InstabilityKind::Divergence => "divergence",
+        },
+        if c.onset { "onset" } else { "offset" }
+    )
+}
+
+/// A direct point as a user reads it (the `direct` entries of `flutter --direct --json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DirectReport {
+    /// The crossing it refines ([`boundary_label`]).
+    pub boundary: String,
+    /// The converged point (state and eigenvector included), if the solve converged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub point: Option<BoundaryPoint>,
+    /// The derivatives, if the solve converged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensitivities: Option<Vec<SensitivityReport>>,
+    /// Why the solve failed, if it did.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// The derivatives of a boundary's speed and frequency with respect to one deck number.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SensitivityReport {
+    /// The override path.
+    pub parameter: String,
+    /// Its value.
+    pub value: f64,
+    /// dU/dp [m/s per unit of p].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub d_speed: Option<f64>,
+    /// dω/dp [rad/s per unit of p].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub d_frequency: Option<f64>,
+    /// Why there is no derivative, if there is none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+/// The reports of the direct points of a sweep's crossings.
+pub fn direct_reports(result: &StabilityResult, points: &[DirectPoint]) -> Vec<DirectReport> {
+    result
+        .crossings
+        .iter()
+        .zip(points)
+        .map(|(c, p)| match &p.point {
+            Ok(b) => DirectReport {
+                boundary: boundary_label(c),
+                point: Some(b.clone()),
+                sensitivities: Some(
+                    p.sensitivities
+                        .iter()
+                        .map(|(path, value, s)| SensitivityReport {
+                            parameter: path.clone(),
+                            value: *value,
+                            d_speed: s.as_ref().ok().map(|s| s.speed),
+                            d_frequency: s.as_ref().ok().map(|s| s.frequency),
+                            error: s.as_ref().err().cloned(),
+                        })
+                        .collect(),
+                ),
+                error: None,
+            },
+            Err(e) => DirectReport {
+                boundary: boundary_label(c),
+                point: None,
+                sensitivities: None,
+                error: Some(e.clone()),
+            },
+        })
+        .collect()
 }
