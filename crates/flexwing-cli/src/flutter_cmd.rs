@@ -67,18 +67,18 @@ pub fn run(args: &FlutterArgs) -> Result<()> {
     let bar = progress_bar(request.speeds.len(), args.deck.json);
     let run = jobs::flutter_analysis(deck, &request, &mut |done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
-    let (l, options, r) = (&run.loaded, &run.options, &run.result);
+    let (l, r) = (&run.loaded, &run.result);
     let dir = out_dir(&args.deck.out, "flutter")?;
     let shown = args.direct || !args.sensitivities.is_empty();
-    let system = System::with_options(&l.model, options)?;
+    let system = &l.system;
     let solved = if shown || args.vtk {
-        Some(direct_points(args, &run, &request, &system)?)
+        Some(direct_points(args, &run, &request)?)
     } else {
         None
     };
     if args.vtk {
         if let Some(d) = &solved {
-            write_crossing_vtk(&dir, &l.model, &system, r, d)?;
+            write_crossing_vtk(&dir, &l.model, system, r, d)?;
         }
     }
     let direct = solved.filter(|_| shown);
@@ -154,7 +154,6 @@ fn direct_points(
     args: &FlutterArgs,
     run: &jobs::FlutterRun,
     request: &jobs::FlutterRequest,
-    system: &System,
 ) -> Result<Vec<DirectPoint>> {
     let (text, name) = match &args.deck.deck {
         Some(p) => (
@@ -171,7 +170,6 @@ fn direct_points(
     Ok(jobs::direct_points(
         run,
         request,
-        system,
         &source,
         &args.sensitivities,
     )?)

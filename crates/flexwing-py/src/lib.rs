@@ -22,16 +22,7 @@ type Source = (String, String, Vec<String>);
 /// `flexwing.AnalysisRefused(message)` or `flexwing.SolveError(message)`, classes defined in
 /// `flexwing/errors.py`.
 fn to_py_err(py: Python<'_>, e: JobError) -> PyErr {
-    let raise = |class: &str, args: (String, String, String)| -> PyErr {
-        let made = py
-            .import("flexwing.errors")
-            .and_then(|m| m.getattr(class))
-            .and_then(|c| c.call1(args));
-        match made {
-            Ok(value) => PyErr::from_value(value),
-            Err(e) => e,
-        }
-    };
+    let raise = |class: &str, args| python_error(py, class, args);
     match e {
         JobError::Deck(DeckError {
             file,
@@ -42,6 +33,19 @@ fn to_py_err(py: Python<'_>, e: JobError) -> PyErr {
         e @ JobError::Solve { .. } => {
             raise("SolveError", (e.to_string(), String::new(), String::new()))
         }
+    }
+}
+
+/// An instance of the class `class` of `flexwing/errors.py` made with `args`, as a `PyErr`
+/// (or the error of making it).
+fn python_error(py: Python<'_>, class: &str, args: (String, String, String)) -> PyErr {
+    let made = py
+        .import("flexwing.errors")
+        .and_then(|m| m.getattr(class))
+        .and_then(|c| c.call1(args));
+    match made {
+        Ok(value) => PyErr::from_value(value),
+        Err(e) => e,
     }
 }
 
@@ -219,18 +223,13 @@ fn run_flutter(
     let (run, direct) = detached(py, move || {
         let run = jobs::flutter_analysis(read(&source)?, &request, &mut |_, _| {})?;
         let direct = if direct || !sensitivities.is_empty() {
-            let system = flexwing::system::System::with_options(&run.loaded.model, &run.options)
-                .map_err(|e| JobError::Solve {
-                    what: "cannot assemble the model".into(),
-                    source: flexwing::SolveError::Model(e),
-                })?;
             let (text, name, overrides) = source;
             let deck = jobs::DeckSource {
                 text,
                 name,
                 overrides,
             };
-            let points = jobs::direct_points(&run, &request, &system, &deck, &sensitivities)?;
+            let points = jobs::direct_points(&run, &request, &deck, &sensitivities)?;
             Some(jobs::direct_reports(&run.result, &points))
         } else {
             None
@@ -340,14 +339,7 @@ struct NativeStudy {
 
 /// The Python exception of a study error: `flexwing.StudyError(file, field, message)`.
 fn study_err(py: Python<'_>, e: param_study::StudyError) -> PyErr {
-    let made = py
-        .import("flexwing.errors")
-        .and_then(|m| m.getattr("StudyError"))
-        .and_then(|c| c.call1((e.file, e.field, e.message)));
-    match made {
-        Ok(value) => PyErr::from_value(value),
-        Err(e) => e,
-    }
+    python_error(py, "StudyError", (e.file, e.field, e.message))
 }
 
 /// A study row as a dict: index, params, status, outputs (None where there is none), message.

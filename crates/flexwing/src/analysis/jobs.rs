@@ -255,8 +255,6 @@ impl Default for FlutterRequest {
 pub struct FlutterRun {
     /// The deck with the request's edits, checked.
     pub loaded: Loaded,
-    /// The system options of the sweep.
-    pub options: SystemOptions,
     /// The sweep: tracked roots at every speed, crossings, failures.
     pub result: StabilityResult,
     /// What a user reads.
@@ -292,13 +290,11 @@ pub fn flutter_analysis(
         steady: loaded.deck.steady_params(),
         ..Default::default()
     };
-    let options = loaded.options;
-    let result = flutter::sweep_with_progress(&loaded.model, &options, &params, progress)
+    let result = flutter::sweep_with_progress(&loaded.model, &loaded.options, &params, progress)
         .map_err(JobError::solve("stability sweep failed"))?;
     let output = StabilityReport::from(&result);
     Ok(FlutterRun {
         loaded,
-        options,
         result,
         output,
     })
@@ -637,15 +633,15 @@ pub struct DirectPoint {
 }
 
 /// Solve every crossing of a sweep directly (Newton on the steady state, the eigen-condition
-/// and the vector together) on `system` (the sweep's), and the derivatives of its speed and
+/// and the vector together) on the sweep's system, and the derivatives of its speed and
 /// frequency with respect to each of `parameters` (override paths of `source`) by the adjoint.
 pub fn direct_points(
     run: &FlutterRun,
     request: &FlutterRequest,
-    system: &System,
     source: &DeckSource,
     parameters: &[String],
 ) -> Result<Vec<DirectPoint>, JobError> {
+    let system = &run.loaded.system;
     let point_params = PointParams {
         linear: request.linear,
         steady: SteadyParams {
@@ -665,7 +661,7 @@ pub fn direct_points(
     if let Some(a) = request.root_aoa_deg {
         base.push(format!("flight.root_aoa_deg={a:e}"));
     }
-    let options = run.options;
+    let options = run.loaded.options;
     let system_at = |path: &str, value: f64| -> Result<System, String> {
         let mut o = base.clone();
         o.push(format!("{path}={value:e}"));
