@@ -8,7 +8,6 @@ use anyhow::{bail, Context, Result};
 use flexwing::deck::{self, limits, Deck};
 use flexwing::jobs;
 use flexwing::modes::{self, Mode};
-use flexwing::static_solve::SteadySolution;
 use serde_json::json;
 
 use crate::plot::{self, Chart, Series, Style};
@@ -91,14 +90,7 @@ fn available_memory() -> Option<u64> {
     Some(kb.saturating_mul(1024))
 }
 
-/// A number for a message: plain when ordinary, in exponent form when very large or small.
-pub fn num(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-3..1e6).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
+pub use flexwing::report::num;
 
 /// `1.5 GB` style.
 fn gigabytes(bytes: u64) -> String {
@@ -315,10 +307,6 @@ pub fn out_dir(given: &Option<PathBuf>, command: &str) -> Result<PathBuf> {
     std::fs::create_dir_all(&dir)
         .with_context(|| format!("cannot create output folder {}", dir.display()))?;
     Ok(dir)
-}
-
-pub fn solve_static(l: &Loaded) -> Result<SteadySolution> {
-    Ok(jobs::steady_state(l)?)
 }
 
 /// Node table: index, name, undeformed position, displacement, rotation parameters.

@@ -30,6 +30,10 @@ fn to_py_err(py: Python<'_>, e: JobError) -> PyErr {
             message,
         }) => raise("DeckError", (file, field, message)),
         JobError::Refused(m) => raise("AnalysisRefused", (m, String::new(), String::new())),
+        e @ JobError::Invalid { .. } => raise(
+            "AnalysisRefused",
+            (e.to_string(), String::new(), String::new()),
+        ),
         e @ JobError::Solve { .. } => {
             raise("SolveError", (e.to_string(), String::new(), String::new()))
         }
@@ -307,17 +311,27 @@ fn run_flight_modes(
     single: bool,
     plain_element: bool,
 ) -> PyResult<(String, Bound<'_, PyDict>)> {
-    let run = detached(py, move || {
+    let (run, names) = detached(py, move || {
         let a = jobs::load_aircraft(read(&source)?, plain_element)?;
-        Ok(jobs::flight_modes_analysis(
-            &a,
-            speeds.as_deref(),
-            count,
-            single,
-        ))
+        let dynamics = &a.flight.dynamics;
+        let names: Vec<String> = (0..dynamics.len())
+            .map(|i| dynamics.unknown_name(i))
+            .collect();
+        let run = jobs::flight_modes_analysis(&a, speeds.as_deref(), count, single);
+        Ok((run, names))
     })?;
     let json = serde_json::to_string(&run.output).expect("a report serialises");
     let arrays = PyDict::new(py);
+    let mut vectors = Vec::new();
+    for (_, ms) in &run.points {
+        let flat: Vec<numpy::Complex64> =
+            ms.iter().flat_map(|m| m.vector.iter().copied()).collect();
+        let table = Array2::from_shape_vec((ms.len(), names.len()), flat)
+            .map_err(|e| PyRuntimeError::new_err(format!("ragged eigenvectors: {e}")))?;
+        vectors.push(table.into_pyarray(py));
+    }
+    arrays.set_item("vectors", vectors)?;
+    arrays.set_item("unknown_names", names)?;
     let speeds: Vec<f64> = run.points.iter().map(|(p, _)| p.speed_m_s).collect();
     arrays.set_item("speeds", PyArray1::from_vec(py, speeds))?;
     let roots: Vec<Bound<'_, PyArray1<numpy::Complex64>>> = run
@@ -327,6 +341,157 @@ fn run_flight_modes(
         .collect();
     arrays.set_item("eigenvalues", roots)?;
     Ok((json, arrays))
+}
+
+/// The turbulence of `simulate(turbulence=(sigma, length, seed, spectrum))`.
+fn turbulence_of(
+    spec: Option<(f64, f64, u64, String)>,
+) -> Result<Option<flexwing::turbulence::Turbulence>, JobError> {
+    let Some((sigma, length, seed, spectrum)) = spec else {
+        return Ok(None);
+    };
+    let invalid = |message: String| JobError::Invalid {
+        field: "turbulence",
+        message,
+    };
+    let spectrum = match spectrum.as_str() {
+        "dryden" => flexwing::turbulence::Spectrum::Dryden,
+        "von-karman" | "von_karman" => flexwing::turbulence::Spectrum::VonKarman,
+        other => {
+            return Err(invalid(format!(
+                "the spectrum is `dryden` or `von-karman`, not `{other}`"
+            )))
+        }
+    };
+    flexwing::turbulence::Turbulence::new(spectrum, sigma, length, seed)
+        .map(Some)
+        .map_err(|e| invalid(e.to_string()))
+}
+
+/// `simulate`: (report JSON, arrays, the failure message if a step failed). The arrays hold
+/// every state's history row, the watched elements, the deformed nodes every `frames` steps,
+/// and the end state (JSON, for `restart`).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (source, alpha, speed, dt, steps, time, tol, mode, flight_mode, amplitude, scheme, gust, turbulence, stall, watch, restart, frames, plain_element))]
+fn run_simulate(
+    py: Python<'_>,
+    source: Source,
+    alpha: Option<f64>,
+    speed: Option<f64>,
+    dt: f64,
+    steps: usize,
+    time: Option<f64>,
+    tol: Option<f64>,
+    mode: usize,
+    flight_mode: Option<String>,
+    amplitude: f64,
+    scheme: String,
+    gust: Option<(f64, f64, f64)>,
+    turbulence: Option<(f64, f64, u64, String)>,
+    stall: bool,
+    watch: Vec<usize>,
+    restart: Option<String>,
+    frames: Option<usize>,
+    plain_element: bool,
+) -> PyResult<(String, Bound<'_, PyDict>, Option<String>)> {
+    struct Marched {
+        json: String,
+        failure: Option<String>,
+        history: Vec<[f64; 10]>,
+        watched: Vec<f64>,
+        n_watched: usize,
+        frames: Vec<f64>,
+        frame_times: Vec<f64>,
+        n_nodes: usize,
+        end_state: String,
+        steady: Vec<f64>,
+    }
+    let m = detached(py, move || {
+        if frames == Some(0) {
+            return Err(JobError::Invalid {
+                field: "frames",
+                message: "the frame interval must be at least 1 step".into(),
+            });
+        }
+        let restart = restart
+            .map(|text| {
+                serde_json::from_str(&text).map_err(|e| JobError::Invalid {
+                    field: "restart",
+                    message: format!("not a march state (a result's end_state): {e}"),
+                })
+            })
+            .transpose()?;
+        let gust = gust.map(|(w0, h, t0)| flexwing::gust::Gust::vertical(w0, h, t0));
+        let request = jobs::SimulateRequest {
+            alpha,
+            speed,
+            dt,
+            steps,
+            time,
+            tol,
+            mode,
+            flight_mode,
+            amplitude,
+            scheme: jobs::parse_scheme(&scheme)?,
+            gust,
+            turbulence: turbulence_of(turbulence)?,
+            stall,
+            watch,
+            restart,
+            plain_element,
+        };
+        let mut sim = jobs::prepare_simulation(read(&source)?, &request)?;
+        let system = sim.system.clone();
+        let n_nodes = system.n_nodes();
+        let (mut history, mut watched) = (Vec::new(), Vec::new());
+        let (mut shapes, mut frame_times) = (Vec::new(), Vec::new());
+        let mut step = 0_usize;
+        let run = sim.run(&mut |t, x, row| {
+            history.push(row.values);
+            watched.extend(row.watched.iter().flatten());
+            if frames.is_some_and(|k| step.is_multiple_of(k)) {
+                shapes.extend(
+                    system
+                        .deformed_nodes(x)
+                        .iter()
+                        .flat_map(|p| [p[0], p[1], p[2]]),
+                );
+                frame_times.push(t);
+            }
+            step += 1;
+        })?;
+        Ok(Marched {
+            json: serde_json::to_string(&run.output).expect("a report serialises"),
+            failure: run.failure_message(),
+            history,
+            watched,
+            n_watched: request.watch.len(),
+            frames: shapes,
+            frame_times,
+            n_nodes,
+            end_state: serde_json::to_string(&sim.state).expect("a march state serialises"),
+            steady: sim.steady,
+        })
+    })?;
+    let n = m.history.len();
+    let history = Array2::from_shape_vec((n, 10), m.history.into_iter().flatten().collect())
+        .expect("states x 10 entries");
+    let watched = numpy::ndarray::Array3::from_shape_vec((n, m.n_watched, 5), m.watched)
+        .expect("states x watched x 5 entries");
+    let n_frames = m.frame_times.len();
+    let frames = numpy::ndarray::Array3::from_shape_vec((n_frames, m.n_nodes, 3), m.frames)
+        .expect("frames x nodes x 3 entries");
+    let arrays = PyDict::new(py);
+    arrays.set_item("history", history.into_pyarray(py))?;
+    arrays.set_item("history_columns", jobs::HISTORY_COLUMNS.to_vec())?;
+    arrays.set_item("watched", watched.into_pyarray(py))?;
+    arrays.set_item("watched_columns", jobs::WATCHED_COLUMNS.to_vec())?;
+    arrays.set_item("frames", frames.into_pyarray(py))?;
+    arrays.set_item("frame_times", PyArray1::from_vec(py, m.frame_times))?;
+    arrays.set_item("steady_state", PyArray1::from_vec(py, m.steady))?;
+    arrays.set_item("end_state", m.end_state)?;
+    Ok((m.json, arrays, m.failure))
 }
 
 /// A checked parameter study (`flexwing study`): its points, and one point's analysis as the
@@ -501,6 +666,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<NativeStudy>()?;
     m.add_function(wrap_pyfunction!(run_trim, m)?)?;
     m.add_function(wrap_pyfunction!(run_flight_modes, m)?)?;
+    m.add_function(wrap_pyfunction!(run_simulate, m)?)?;
     m.add_function(wrap_pyfunction!(speed_grid, m)?)?;
     m.add_function(wrap_pyfunction!(builtin_decks, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;

@@ -274,6 +274,17 @@ def test_rigid_aircraft_flight_modes_are_table_4(cli):
     np.testing.assert_array_equal(
         r.eigenvalues[0], [complex(m["eigenvalue"]["re"], m["eigenvalue"]["im"]) for m in data["modes"]]
     )
+    # The eigenvectors come with the roots, one row per root: the phugoid is longitudinal, so
+    # while the aircraft moves fore and aft (u^2, a2 forward) no node moves sideways (u^1, a1
+    # spanwise); measured 2e-10 of the fore-and-aft motion.
+    names = r.unknown_names
+    assert r.vectors[0].shape == (len(r.modes[0]), len(names))
+    v = r.vector("phugoid")
+
+    def largest(suffix):
+        return max(abs(v[i]) for i, n in enumerate(names) if n.startswith("node") and n.endswith(suffix))
+
+    assert largest("u^1") < 1e-8 * largest("u^2")
 
 
 def test_trim_sweep_is_the_cli_json(cli):
@@ -324,3 +335,102 @@ def test_direct_flutter_point_and_its_sensitivity(cli):
     h = 10.0  # 1e-3 of GJ: the central difference's truncation is O(h^2), ~1e-7 relative
     fd = (speed_at(1.0e4 + h) - speed_at(1.0e4 - h)) / (2 * h)
     assert abs(s["d_speed"] - fd) < 1e-5 * abs(fd)
+
+
+# ---------------------------------------------------------------------------------------------
+# Time marching
+
+
+def _csv(path):
+    lines = path.read_text().splitlines()
+    return lines[0].split(","), np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+
+
+def test_simulate_is_the_cli_march(cli, tmp_path):
+    # The same release (mode 3 of the Patil wing at 20 m/s, 10 ms steps, watching elements 2
+    # and 7, a shape every 20 steps) from Python and from the command line: the same report and,
+    # state by state, the same numbers as the CLI's history.csv, watched.csv and frames.
+    r = flexwing.simulate(speed=20, mode=3, dt=0.01, steps=100, watch=[2, 7], frames=20)
+    code, data, err = cli(
+        "simulate", "--speed", "20", "--mode", "3", "--dt", "0.01", "--steps", "100",
+        "--watch", "2,7", "--frames", "20",
+    )
+    assert code == 0, err
+    assert r.to_dict() == data
+    out = tmp_path / "out"
+    header, history = _csv(out / "history.csv")
+    assert header == list(r.history_columns)
+    assert r.history.shape == (101, 10)
+    np.testing.assert_array_equal(r.history, history)
+    header, watched = _csv(out / "watched.csv")
+    assert header[1:6] == [f"e2_{c}" for c in r.watched_columns]
+    np.testing.assert_array_equal(r.watched.reshape(101, 10), watched[:, 1:])
+    np.testing.assert_array_equal(r.time, watched[:, 0])
+    _, index = _csv(out / "frames" / "index.csv")
+    np.testing.assert_array_equal(r.frame_times, index[:, 1])
+    _, frame = _csv(out / "frames" / "frame_000003.csv")
+    np.testing.assert_array_equal(r.frames[3], frame[:, 1:])
+    assert r.failure is None
+
+
+def test_simulate_restarts_where_it_ended():
+    # 20 steps continued for 20 more from the first run's end state reach the 40-step march's
+    # end, to the Newton tolerance (the continuation starts without the step Jacobian the
+    # straight run kept, so the last digits differ: crates/flexwing-cli/tests/cli.rs,
+    # simulate_restarts_from_a_saved_state_and_marches_with_adaptive_steps, measures 1e-9).
+    straight = flexwing.simulate(speed=20, dt=0.01, steps=40)
+    first = flexwing.simulate(speed=20, dt=0.01, steps=20)
+    np.testing.assert_array_equal(first.history, straight.history[:21])
+    second = flexwing.simulate(speed=20, dt=0.01, steps=20, restart=first)
+    assert abs(second.to_dict()["end_time_s"] - 0.4) < 1e-9
+    np.testing.assert_allclose(second.history[-1], straight.history[-1], rtol=1e-7, atol=1e-12)
+    again = flexwing.simulate(speed=20, dt=0.01, steps=20, restart=first.end_state)
+    np.testing.assert_array_equal(again.history, second.history)
+
+
+def test_simulate_gust_peaks():
+    # A 1 m/s 1-cos gust of gradient length 10 m at 25 m/s and 2 deg, 5 ms steps for 3 s: the
+    # peaks of the library's gust test (crates/flexwing/tests/gust.rs, also checked by the
+    # CLI test simulate_flies_the_wing_through_a_gust): tip up 0.50394 m, root bending-moment
+    # change 158.746 N m.
+    r = flexwing.simulate(speed=25, alpha=2, gust=(1, 10), time=3, dt=0.005)
+    assert abs(np.abs(r.tip_du3).max() - 0.50394) < 1e-4
+    assert abs(np.abs(r.root_bending_moment).max() - 158.746) < 0.01
+
+
+def test_simulate_bad_arguments_name_the_keyword(cli):
+    with pytest.raises(flexwing.AnalysisRefused, match="^dt: the time step dt must be positive"):
+        flexwing.simulate(dt=0)
+    with pytest.raises(flexwing.AnalysisRefused, match="^scheme: expected alpha"):
+        flexwing.simulate(scheme="rk4")
+    with pytest.raises(flexwing.AnalysisRefused, match="^watch: element 8 does not exist"):
+        flexwing.simulate(steps=2, watch=[8])
+    with pytest.raises(flexwing.AnalysisRefused, match="^flight_mode: only for a free-flying"):
+        flexwing.simulate(steps=2, flight_mode="phugoid")
+    with pytest.raises(flexwing.AnalysisRefused, match="^restart: not a march state"):
+        flexwing.simulate(steps=2, restart="{}")
+    with pytest.raises(flexwing.AnalysisRefused, match="^gust: "):
+        flexwing.simulate(steps=2, gust=(1, 1e9))
+    # The command line says the same about its option.
+    code, _, err = cli("simulate", "--dt", "0")
+    assert code != 0 and "--dt: the time step dt must be positive" in err
+
+
+def test_a_failed_step_is_an_error_carrying_the_march_so_far(cli):
+    # Two Newton iterations per step cannot follow a 20 m/s gust of gradient length 2 m in
+    # 20 ms steps: step 6 fails. No result is returned as if the march had ended; the error
+    # carries the states before the failure, the same as the command line's.
+    deck = flexwing.models.patil_wing(set={"solver.max_iterations": 2})
+    with pytest.raises(flexwing.SolveError, match="did not converge") as caught:
+        flexwing.simulate(deck, gust=(20, 2), dt=0.02, steps=30)
+    partial = caught.value.result
+    report = partial.to_dict()
+    assert report["failure"] is not None
+    assert partial.history.shape[0] == report["steps_done"] + 1
+    code, data, err = cli(
+        "simulate", "--set", "solver.max_iterations=2", "--gust", "20,2", "--dt", "0.02",
+        "--steps", "30",
+    )
+    assert code == 1
+    assert data == report
+    assert str(caught.value) in err

@@ -9,6 +9,7 @@ import numpy as np
 
 from . import _native
 from .deck import Deck
+from .errors import SolveError
 from .models import patil_aircraft, patil_wing
 
 
@@ -221,7 +222,10 @@ class TrimResult(Result):
 class FlightModesResult(Result):
     """Flight-dynamics roots about each trim: ``speeds`` and ``eigenvalues`` (a list of complex
     arrays, one per speed), classified in ``modes`` (per speed, a list of dicts with ``name``,
-    ``eigenvalue``, ``frequency_rad_s``, ``damping_ratio``, ``description``)."""
+    ``eigenvalue``, ``frequency_rad_s``, ``damping_ratio``, ``description``), and their
+    eigenvectors in ``vectors`` (per speed, roots x unknowns, complex, in the scaled state
+    space of the free-free system, whose unknowns ``unknown_names`` names: rigid-body
+    velocities, element and node blocks, inflow)."""
 
     def _points(self):
         r = self._report
@@ -238,6 +242,14 @@ class FlightModesResult(Result):
         for m in self._points()[point]["modes"]:
             if m["name"] == name:
                 return complex(m["eigenvalue"]["re"], m["eigenvalue"]["im"])
+        return None
+
+    def vector(self, name, point=0):
+        """The eigenvector of the named root at speed number ``point`` (``unknown_names``
+        names its entries), or None."""
+        for k, m in enumerate(self._points()[point]["modes"]):
+            if m["name"] == name:
+                return self.vectors[point][k].copy()
         return None
 
     @property
@@ -265,3 +277,128 @@ def flight_modes(deck=None, *, speed=None, speeds=None, count=40, plain_element=
         _aircraft(deck)._source(), grid, int(count), single, bool(plain_element)
     )
     return FlightModesResult(json.loads(text), arrays)
+
+
+class SimulationResult(Result):
+    """A time march (``flexwing simulate``), every state a row.
+
+    Arrays: ``history`` (states x 10, the columns ``history_columns``: time [s], the watched
+    element's displacement change du1, du2, du3 [m] (frame a) and rotation-parameter change,
+    the last element's u3 change [m] and twist change [rad], the first element's bending
+    moment M2 change [N m]; changes are from the steady state or trim), ``watched`` (states x
+    watched elements x 5: du1, du2, du3 [m], twist change [rad], M2 change [N m], in the order
+    of ``watch``), ``frames`` (frames x nodes x 3: deformed node positions every ``frames``
+    steps, frame a) with ``frame_times``, ``steady_state`` (the state marched from) and
+    ``end_state`` (the march state at its end, for ``simulate(restart=...)``).
+    """
+
+    @property
+    def time(self):
+        """Time of every state [s]."""
+        return self.history[:, 0].copy()
+
+    def column(self, name):
+        """The history column ``name`` (one of ``history_columns``, e.g. ``"tip_du3_m"``)."""
+        return self.history[:, list(self.history_columns).index(name)].copy()
+
+    @property
+    def tip_du3(self):
+        """The last element's u3 change [m] (the wing tip's plunge)."""
+        return self.column("tip_du3_m")
+
+    @property
+    def tip_twist(self):
+        """The last element's twist change [rad]."""
+        return self.column("tip_twist_rad")
+
+    @property
+    def root_bending_moment(self):
+        """The first element's bending-moment change M2 [N m] (the wing root's)."""
+        return self.column("root_dm2_n_m")
+
+    @property
+    def failure(self):
+        """The step that failed (dict with ``step``, ``time``, ``error``), or None."""
+        return copy.deepcopy(self._report["failure"])
+
+
+def simulate(
+    deck=None,
+    *,
+    alpha=None,
+    speed=None,
+    dt=0.005,
+    steps=400,
+    time=None,
+    tol=None,
+    mode=1,
+    flight_mode=None,
+    amplitude=0.01,
+    scheme="alpha",
+    gust=None,
+    turbulence=None,
+    stall=False,
+    watch=(),
+    restart=None,
+    frames=None,
+    plain_element=False,
+):
+    """Time marching (``flexwing simulate``): from the steady state (a supported wing) or the
+    trim (a free-flying aircraft), released along aeroelastic mode ``mode`` (or flight mode
+    ``flight_mode``: phugoid, short_period, dutch_roll, roll, spiral) by ``amplitude`` [m], or
+    driven from the undisturbed state by a ``gust`` ``(W0, H)`` or ``(W0, H, T0)`` (peak
+    velocity [m/s] upward, gradient length [m], start [s], default 0.1) and/or ``turbulence``
+    ``(sigma, L)``, ``(sigma, L, seed)`` or ``(sigma, L, seed, "dryden" | "von-karman")``.
+
+    ``dt``: the time step [s] (the first one with ``tol``, the local error tolerance of
+    adaptive steps); ``steps`` or ``time`` [s]: the length; ``scheme``: ``"alpha"``,
+    ``"alpha=R"``, ``"midpoint"``, ``"bdf2"`` or ``"theta=T"``; ``stall``: ONERA dynamic stall
+    with the generic curves; ``watch``: element numbers for ``result.watched``; ``frames``:
+    keep the deformed shape every so many steps; ``restart``: a previous result (or its
+    ``end_state``) to continue.
+
+    A step that fails raises ``SolveError`` whose ``result`` attribute holds the march up to
+    it; an invalid argument raises ``AnalysisRefused`` naming it.
+    """
+    if isinstance(restart, SimulationResult):
+        restart = restart.end_state
+    if gust is not None:
+        gust = tuple(float(v) for v in gust)
+        if len(gust) == 2:
+            gust = (*gust, 0.1)
+        if len(gust) != 3:
+            raise ValueError("gust: expected (W0, H) or (W0, H, T0)")
+    if turbulence is not None:
+        t = list(turbulence)
+        if not 2 <= len(t) <= 4:
+            raise ValueError("turbulence: expected (sigma, L[, seed[, spectrum]])")
+        sigma, length = float(t[0]), float(t[1])
+        seed = int(t[2]) if len(t) > 2 else 1
+        spectrum = str(t[3]) if len(t) > 3 else "dryden"
+        turbulence = (sigma, length, seed, spectrum)
+    text, arrays, failure = _native.run_simulate(
+        _deck(deck)._source(),
+        None if alpha is None else float(alpha),
+        None if speed is None else float(speed),
+        float(dt),
+        int(steps),
+        None if time is None else float(time),
+        None if tol is None else float(tol),
+        int(mode),
+        None if flight_mode is None else str(flight_mode),
+        float(amplitude),
+        str(scheme),
+        gust,
+        turbulence,
+        bool(stall),
+        [int(e) for e in watch],
+        restart,
+        None if frames is None else int(frames),
+        bool(plain_element),
+    )
+    result = SimulationResult(json.loads(text), arrays)
+    if failure is not None:
+        error = SolveError(failure)
+        error.result = result
+        raise error
+    return result

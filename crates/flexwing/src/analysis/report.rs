@@ -308,3 +308,12 @@ impl From<&StabilityResult> for StabilityReport {
         }
     }
 }
+
+/// A number for a message: plain when ordinary, in exponent form when very large or small.
+pub fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-3..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}

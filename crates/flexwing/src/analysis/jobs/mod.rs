@@ -7,6 +7,12 @@
 
 use serde::Serialize;
 
+mod simulate;
+pub use simulate::{
+    parse_scheme, prepare_simulation, HistoryRow, ReleaseReport, SimulateOutput, SimulateRequest,
+    SimulateRun, Simulation, StepFailure, HISTORY_COLUMNS, MAX_STEPS, WATCHED_COLUMNS,
+};
+
 use crate::aircraft::rigid;
 use crate::analysis::flight::{FlightMode, FreeFlight, TrimFailure, TrimPoint, TrimSweep};
 use crate::deck::{self, Deck, DeckError, SectionSummary};
@@ -30,6 +36,15 @@ pub enum JobError {
     /// cantilever analysis, more modes than the model has).
     #[error("{0}")]
     Refused(String),
+    /// A value of the request is invalid: which one (the name of the request field, which is
+    /// also the command-line option and the Python keyword) and why.
+    #[error("{field}: {message}")]
+    Invalid {
+        /// The request field.
+        field: &'static str,
+        /// What is wrong with it.
+        message: String,
+    },
     /// A solver failed: what was being done, and the solver's error.
     #[error("{what}: {source}")]
     Solve {
