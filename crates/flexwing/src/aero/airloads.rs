@@ -6,10 +6,10 @@
 //! Velocities are the B-components from the element momenta, and their component rates
 //! (the pitfall of §5.1: ẇ uses the rate of V3, with no extra V2 Ω1 term).
 
-use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
+use nalgebra::{Matrix3, SMatrix, Vector3};
 
 use crate::element::{var, ElementConstants, NX};
-use crate::peters::InflowMatrices;
+use crate::peters::{InflowMatrices, MAX_INFLOW_STATES};
 use crate::rotation::{c_derivatives, c_matrix, contract, contract_t};
 use crate::scalar::{mat3, Scalar};
 
@@ -297,6 +297,10 @@ pub fn residual<T: Scalar>(
 /// Analytic Jacobians of [`residual`] (§5.6). Equilibrium rows are the 12 rows of `eq`,
 /// columns the 18 element unknowns (`eq_x`, `eq_xdot`) or the inflow states (`eq_lambda`);
 /// inflow rows likewise.
+///
+/// Fixed-size, so that filling them allocates nothing: the inflow blocks hold room for
+/// [`MAX_INFLOW_STATES`] states, of which the first `n` ([`AeroJacobians::states`]) are used;
+/// the rest stay zero.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AeroJacobians {
     /// d(eq)/dx (12 x 18): the load terms -ΔL/2 T f_B, -ΔL/2 T m_B (a-components) with respect
@@ -305,36 +309,56 @@ pub struct AeroJacobians {
     /// d(eq)/dẋ (12 x 18): apparent-mass terms, through the rates of P, H (V̇3, Ω̇1 in Lnc, M_ref).
     pub eq_xdot: SMatrix<f64, 12, NX>,
     /// d(eq)/dλ (12 x n): the inflow enters the loads through λ0 = ½ bᵀ λ.
-    pub eq_lambda: DMatrix<f64>,
+    pub eq_lambda: SMatrix<f64, 12, MAX_INFLOW_STATES>,
     /// d(inflow)/dx (n x 18): the λ V2/b term of eq. (5.8) through P, H (zero at λ = 0).
-    pub inflow_x: DMatrix<f64>,
+    pub inflow_x: SMatrix<f64, MAX_INFLOW_STATES, NX>,
     /// d(inflow)/dẋ (n x 18): the forcing -c ẇ_3/4 of eq. (5.8) through the rates of P, H.
-    pub inflow_xdot: DMatrix<f64>,
+    pub inflow_xdot: SMatrix<f64, MAX_INFLOW_STATES, NX>,
     /// d(inflow)/dλ (n x n): (V2/b) I, eq. (5.8).
-    pub inflow_lambda: DMatrix<f64>,
+    pub inflow_lambda: SMatrix<f64, MAX_INFLOW_STATES, MAX_INFLOW_STATES>,
     /// d(inflow)/dλ̇ (n x n): the Peters matrix A, eq. (5.8).
-    pub inflow_lambdadot: DMatrix<f64>,
+    pub inflow_lambdadot: SMatrix<f64, MAX_INFLOW_STATES, MAX_INFLOW_STATES>,
     /// d(eq)/dδ (12): the flap increments of the loads (zero without a flap).
     pub eq_delta: nalgebra::SVector<f64, 12>,
+    /// Inflow states in use.
+    n: usize,
 }
 
 impl AeroJacobians {
     /// All-zero Jacobians for an element with `n` inflow states.
+    ///
+    /// # Panics
+    /// If `n` exceeds [`MAX_INFLOW_STATES`] (a [`crate::system::System`] refuses such a model
+    /// when it is built).
     pub fn zeros(n: usize) -> Self {
+        assert!(
+            n <= MAX_INFLOW_STATES,
+            "{n} inflow states: the Peters airloads take at most {MAX_INFLOW_STATES}"
+        );
         Self {
             eq_x: SMatrix::zeros(),
             eq_xdot: SMatrix::zeros(),
-            eq_lambda: DMatrix::zeros(12, n),
-            inflow_x: DMatrix::zeros(n, NX),
-            inflow_xdot: DMatrix::zeros(n, NX),
-            inflow_lambda: DMatrix::zeros(n, n),
-            inflow_lambdadot: DMatrix::zeros(n, n),
+            eq_lambda: SMatrix::zeros(),
+            inflow_x: SMatrix::zeros(),
+            inflow_xdot: SMatrix::zeros(),
+            inflow_lambda: SMatrix::zeros(),
+            inflow_lambdadot: SMatrix::zeros(),
             eq_delta: nalgebra::SVector::zeros(),
+            n,
         }
+    }
+
+    /// The number of inflow states the inflow blocks use.
+    pub fn states(&self) -> usize {
+        self.n
     }
 }
 
-/// Fill the analytic aerodynamic Jacobians at a state.
+/// Fill the analytic aerodynamic Jacobians at a state (`out` made by [`AeroJacobians::zeros`]
+/// for `a`'s number of inflow states).
+///
+/// # Panics
+/// If `out` was made for another number of inflow states.
 #[allow(clippy::too_many_arguments)]
 pub fn jacobians(
     k: &ElementConstants,
@@ -349,6 +373,11 @@ pub fn jacobians(
     out: &mut AeroJacobians,
 ) {
     let n = a.states();
+    assert_eq!(
+        out.n, n,
+        "AeroJacobians made for {} inflow states, the airfoil has {n}",
+        out.n
+    );
     let [m11, m12, m21, m22] = k.minv;
     let (p, h, pd, hd) = (v(x, var::P), v(x, var::H), v(xdot, var::P), v(xdot, var::H));
     let c = v(x, var::THETA);
@@ -500,7 +529,9 @@ pub fn jacobians(
                 -li / b * gv[(1, jj)] - a.inflow.c[i] * gvd[(2, jj)];
         }
     }
-    out.inflow_lambdadot.copy_from(&a.inflow.a);
+    out.inflow_lambdadot
+        .view_mut((0, 0), (n, n))
+        .copy_from(&a.inflow.a);
 }
 
 #[cfg(test)]
