@@ -434,3 +434,22 @@ def test_a_failed_step_is_an_error_carrying_the_march_so_far(cli):
     assert code == 1
     assert data == report
     assert str(caught.value) in err
+
+
+def test_simulate_flies_the_free_aircraft_from_its_trim(cli, tmp_path):
+    # Released along the phugoid of the trimmed stiffened aircraft (Im s = 0.2975 rad/s, as the
+    # CLI test simulate_marches_the_free_aircraft_from_its_trim), ten steps: the same march as
+    # the command line's.
+    deck = flexwing.models.patil_aircraft(set={"structure.stiffness_factor": 1e4})
+    r = flexwing.simulate(deck, dt=0.05, steps=10, amplitude=0.1)
+    report = r.to_dict()
+    assert report["mode"]["flight_mode"] == "phugoid"
+    assert abs(report["mode"]["eigenvalue"][1] - 0.2975) < 1e-3
+    code, data, err = cli(
+        "simulate", str(ROOT / "models" / "patil-aircraft.toml"), "--set",
+        "structure.stiffness_factor=1e4", "--dt", "0.05", "--steps", "10", "--amplitude", "0.1",
+    )
+    assert code == 0, err
+    assert data == report
+    _, history = _csv(tmp_path / "out" / "history.csv")
+    np.testing.assert_array_equal(r.history, history)
