@@ -24,8 +24,11 @@ use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::ranged1d::{BoldPoints, Ranged};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// A pixel position, plotters' `BackendCoord`.
+type Pixel = (i32, i32);
 
 /// How a [`Series`] is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -347,6 +350,7 @@ fn validate_fixed_ranges(charts: &[Chart]) -> Result<()> {
 
 /// Range of `values` with 5 % padding; degenerate (constant or empty) data
 /// gets a symmetric range around the value.
+// plotters draws the range it is given: it has no automatic range from data, no padding.
 fn padded_range(values: impl Iterator<Item = f64>) -> Range {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
@@ -411,6 +415,7 @@ fn chart_ranges(chart: &Chart) -> Result<(Range, Range)> {
 
 /// Widen one of the ranges so that a data unit has the same pixel length on
 /// both axes of a `w` x `h` px plot area.
+// plotters has no equal-aspect option: it stretches any range to the plot area.
 fn equalize_aspect(xr: Range, yr: Range, w: u32, h: u32) -> (Range, Range) {
     let (w, h) = (f64::from(w.max(1)), f64::from(h.max(1)));
     let (dx, dy) = (xr.1 - xr.0, yr.1 - yr.0);
@@ -429,6 +434,8 @@ fn equalize_aspect(xr: Range, yr: Range, w: u32, h: u32) -> (Range, Range) {
 /// Formats tick values consistently for one axis: the fewest decimals that
 /// represent every tick plotters will draw, scientific notation for very
 /// large or very small magnitudes, and never `-0`.
+// plotters' own f64 labels mix decimals (0.0, 0.25, 0.5), never switch to scientific notation
+// (every tick of a 5e-6 range prints 0.0) and print -0 for a tick at -1e-17.
 #[derive(Debug, Clone, Copy)]
 struct TickFormat {
     decimals: usize,
@@ -494,6 +501,7 @@ fn tick_values(range: Range, n: usize) -> Vec<f64> {
 }
 
 /// Number of tick labels for an axis `len` px long.
+// plotters takes a maximum count of labels per axis, not a density: derive it from the length.
 fn label_count(len: u32, px_per_label: u32) -> usize {
     (len / px_per_label).clamp(3, 10) as usize
 }
@@ -511,6 +519,7 @@ fn y_label_count(plot_h: u32) -> usize {
 // ---------------------------------------------------------------------------
 
 /// Clip the segment `p`-`q` to the box `xr` x `yr` (Liang-Barsky).
+// plotters 0.3.7 does not clip: it clamps each point onto the plot edge (plotters issue #429).
 fn clip_segment(
     p: (f64, f64),
     q: (f64, f64),
@@ -635,6 +644,7 @@ fn tick_style() -> TextStyle<'static> {
 }
 
 /// Width of the y label area that fits the tick labels of `yr`.
+// plotters' label areas are as wide as the caller says; it does not fit them to the labels.
 fn y_label_area<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     chart: &Chart,
@@ -715,6 +725,8 @@ where
     draw_panel(&area, chart, xr, yr, layout)
 }
 
+// plotters splits the image (`split_evenly`) but has no linked subplots: the shared x range and
+// the common y label width that aligns the plot areas are made here.
 fn render_stacked<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
@@ -727,17 +739,9 @@ where
     let body = if title.is_empty() {
         root.clone()
     } else {
+        // The title in its own strip, so that every panel keeps its full height.
         let (top, rest) = root.split_vertically(STACKED_TITLE_HEIGHT);
-        top.draw(&Text::new(
-            title.to_string(),
-            (
-                (top.dim_in_pixel().0 / 2) as i32,
-                (STACKED_TITLE_HEIGHT / 2) as i32,
-            ),
-            TextStyle::from((FONT, TITLE_FONT_SIZE).into_font())
-                .color(&BLACK)
-                .pos(Pos::new(HPos::Center, VPos::Center)),
-        ))?;
+        below_title(&top, title, TITLE_FONT_SIZE)?;
         rest
     };
     let panels = body.split_evenly((charts.len(), 1));
@@ -825,37 +829,59 @@ where
         mesh.draw()?;
     }
 
+    // A legend only when it tells series apart.
+    let legend = chart.series.iter().filter(|s| !s.label.is_empty()).count() >= 2;
     for (index, series) in chart.series.iter().enumerate() {
         let color = series_color(series.color.unwrap_or(index));
-        let line_style = color.stroke_width(LINE_WIDTH);
-        let has_line = matches!(
-            series.style,
-            Style::Line | Style::LinePoints | Style::Dashed
-        );
-        let has_markers = matches!(series.style, Style::Points | Style::LinePoints);
-        if has_line {
-            for line in visible_polylines(&series.points, xr, yr) {
-                if line.len() < 2 {
+        let line = color.stroke_width(LINE_WIDTH);
+        let dot = color.filled();
+        if series.style != Style::Points {
+            // plotters clamps every point outside the ranges onto the plot edge (it does not
+            // clip), so a line leaving the axes would run along the frame: clip it here.
+            for part in visible_polylines(&series.points, xr, yr) {
+                if part.len() < 2 {
                     continue;
                 }
                 if series.style == Style::Dashed {
-                    ctx.draw_series(DashedLineSeries::new(line, DASH_LEN, DASH_GAP, line_style))?;
+                    ctx.draw_series(DashedLineSeries::new(part, DASH_LEN, DASH_GAP, line))?;
                 } else {
-                    ctx.draw_series(LineSeries::new(line, line_style))?;
+                    ctx.draw_series(LineSeries::new(part, line))?;
                 }
             }
         }
-        if has_markers {
+        if matches!(series.style, Style::Points | Style::LinePoints) {
+            // Dropped rather than left to plotters, which would pile them up on the edge.
             let visible = series
                 .points
                 .iter()
                 .copied()
                 .filter(|&p| usable_point(p) && within(p.0, xr) && within(p.1, yr));
-            ctx.draw_series(visible.map(|p| Circle::new(p, MARKER_RADIUS, color.filled())))?;
+            ctx.draw_series(visible.map(|p| Circle::new(p, MARKER_RADIUS, dot)))?;
+        }
+        if legend && !series.label.is_empty() {
+            // One legend entry per series, however many pieces the clipping cut it into.
+            let entry = ctx.draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?;
+            entry.label(series.label.as_str());
+            let sample = move |(x, y): Pixel| vec![(x, y), (x + LEGEND_SAMPLE, y)];
+            let mid = LEGEND_SAMPLE / 2;
+            match series.style {
+                Style::Line => entry.legend(move |p| PathElement::new(sample(p), line)),
+                Style::Dashed => entry.legend(move |p| {
+                    DashedPathElement::new(sample(p), LEGEND_DASH, LEGEND_DASH / 2, line)
+                }),
+                Style::Points => {
+                    entry.legend(move |(x, y)| Circle::new((x + mid, y), MARKER_RADIUS, dot))
+                }
+                Style::LinePoints => entry.legend(move |p| {
+                    EmptyElement::at(p)
+                        + PathElement::new(vec![(0, 0), (LEGEND_SAMPLE, 0)], line)
+                        + Circle::new((mid, 0), MARKER_RADIUS, dot)
+                }),
+            };
         }
     }
 
-    // Frame around the plot area.
+    // plotters' mesh draws only the left and bottom axis lines: frame the plot area.
     let plot_area = ctx.plotting_area().strip_coord_spec();
     let (w, h) = plot_area.dim_in_pixel();
     plot_area.draw(&Rectangle::new(
@@ -863,165 +889,100 @@ where
         BLACK.stroke_width(1),
     ))?;
 
-    draw_legend(&plot_area, chart, xr, yr)
+    if legend {
+        let font = TextStyle::from((FONT, LEGEND_FONT_SIZE).into_font()).color(&BLACK);
+        let origin = legend_origin(ctx.plotting_area(), chart, &font)?;
+        ctx.configure_series_labels()
+            .position(SeriesLabelPosition::Coordinate(origin.0, origin.1))
+            .label_font(font)
+            .margin(LEGEND_MARGIN)
+            .legend_area_size(LEGEND_SAMPLE + LEGEND_GAP)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(120, 120, 120))
+            .draw()?;
+    }
+    Ok(())
 }
 
-/// Legend positions (corners, then the middle of the side edges), in order of preference.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Corner {
-    UpperRight,
-    UpperLeft,
-    LowerRight,
-    LowerLeft,
-    MiddleRight,
-    MiddleLeft,
-}
-
+/// Distance of the legend box from the edges of the plot area.
 const LEGEND_INSET: i32 = 10;
-const LEGEND_PAD: i32 = 8;
-const LEGEND_ROW: i32 = 20;
+/// Padding inside the legend box.
+const LEGEND_MARGIN: i32 = 8;
+/// Length of the line sample in front of a legend entry.
 const LEGEND_SAMPLE: i32 = 30;
+/// Gap between the sample and the text of a legend entry.
 const LEGEND_GAP: i32 = 8;
+/// Dash length of a dashed sample (three dashes in the sample).
+const LEGEND_DASH: i32 = 8;
 
-/// Draw the legend in the plot-area corner that hides the fewest points.
-fn draw_legend<DB: DrawingBackend>(
-    plot_area: &DrawingArea<DB, Shift>,
+/// Top-left corner, in plot-area pixels, of the legend box: of the four corners and the middles
+/// of the side edges, in that order of preference, the one hiding the fewest drawn points.
+// plotters only places its legend at a fixed position; it cannot pick one that avoids the data.
+fn legend_origin<DB: DrawingBackend>(
+    plot: &DrawingArea<DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
     chart: &Chart,
-    xr: Range,
-    yr: Range,
-) -> Result<()>
-where
-    DB::ErrorType: 'static,
-{
-    let entries: Vec<(usize, &Series)> = chart
-        .series
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| !s.label.is_empty())
-        .collect();
-    if entries.len() < 2 {
-        return Ok(());
+    font: &TextStyle,
+) -> Result<(i32, i32)> {
+    // The box plotters' series labels will draw: its text block plus sample and margins.
+    let mut text = MultiLineText::<_, &str>::new((0, 0), font);
+    for s in chart.series.iter().filter(|s| !s.label.is_empty()) {
+        text.push_line(s.label.as_str());
     }
-    let text_style = TextStyle::from((FONT, LEGEND_FONT_SIZE).into_font())
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Left, VPos::Center));
-    let mut text_w = 0;
-    for (_, s) in &entries {
-        text_w = text_w.max(plot_area.estimate_text_size(&s.label, &text_style)?.0);
-    }
-    let (aw, ah) = plot_area.dim_in_pixel();
+    let (text_w, text_h) = text.estimate_dimension()?;
+    let box_w = text_w + LEGEND_SAMPLE + LEGEND_GAP + 2 * LEGEND_MARGIN;
+    let box_h = text_h + 2 * LEGEND_MARGIN;
+    let (aw, ah) = plot.dim_in_pixel();
     let (aw, ah) = (aw as i32, ah as i32);
-    let box_w = 2 * LEGEND_PAD + LEGEND_SAMPLE + LEGEND_GAP + text_w as i32;
-    let box_h = 2 * LEGEND_PAD + LEGEND_ROW * entries.len() as i32 - 4;
+    let (left, right) = (LEGEND_INSET, aw - LEGEND_INSET - box_w);
+    let (top, middle, bottom) = (LEGEND_INSET, (ah - box_h) / 2, ah - LEGEND_INSET - box_h);
+    let places = [
+        (right, top),
+        (left, top),
+        (right, bottom),
+        (left, bottom),
+        (right, middle),
+        (left, middle),
+    ];
 
-    // Count data points hidden by the box in each corner.
-    let to_px = |p: (f64, f64)| {
-        (
-            ((p.0 - xr.0) / (xr.1 - xr.0) * f64::from(aw)) as i32,
-            ((yr.1 - p.1) / (yr.1 - yr.0) * f64::from(ah)) as i32,
-        )
-    };
-    let origin = |corner: Corner| match corner {
-        Corner::UpperRight => (aw - LEGEND_INSET - box_w, LEGEND_INSET),
-        Corner::UpperLeft => (LEGEND_INSET, LEGEND_INSET),
-        Corner::LowerRight => (aw - LEGEND_INSET - box_w, ah - LEGEND_INSET - box_h),
-        Corner::LowerLeft => (LEGEND_INSET, ah - LEGEND_INSET - box_h),
-        Corner::MiddleRight => (aw - LEGEND_INSET - box_w, (ah - box_h) / 2),
-        Corner::MiddleLeft => (LEGEND_INSET, (ah - box_h) / 2),
-    };
-    // Points a series draws: its data points, and for lines also 8 points on every segment, so
-    // a line through the box counts even where it has no data point there.
-    let drawn: Vec<(i32, i32)> = chart
-        .series
-        .iter()
-        .flat_map(|s| {
-            let line = !matches!(s.style, Style::Points);
-            let pts: Vec<(f64, f64)> = s
-                .points
-                .iter()
-                .copied()
-                .filter(|&p| usable_point(p))
-                .collect();
-            let mut out: Vec<(f64, f64)> = pts.clone();
-            if line {
-                for w in pts.windows(2) {
-                    for k in 1..8 {
-                        let t = f64::from(k) / 8.0;
-                        out.push((
-                            w[0].0 + t * (w[1].0 - w[0].0),
-                            w[0].1 + t * (w[1].1 - w[0].1),
-                        ));
-                    }
-                }
+    // Points a series draws: its data points, and for lines also 7 points inside every segment,
+    // so a line through the box counts even where it has no data point there.
+    let mut drawn: Vec<(f64, f64)> = Vec::new();
+    for s in &chart.series {
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|&p| usable_point(p))
+            .collect();
+        drawn.extend(pts.iter().copied());
+        if s.style != Style::Points {
+            for w in pts.windows(2) {
+                drawn.extend((1..8).map(|k| {
+                    let t = f64::from(k) / 8.0;
+                    (
+                        w[0].0 + t * (w[1].0 - w[0].0),
+                        w[0].1 + t * (w[1].1 - w[0].1),
+                    )
+                }));
             }
-            out
-        })
-        .map(to_px)
+        }
+    }
+    let base = plot.get_base_pixel();
+    let drawn: Vec<Pixel> = drawn
+        .iter()
+        .map(|p| plot.map_coordinate(p))
+        .map(|(x, y)| (x - base.0, y - base.1))
         .collect();
-    let hidden = |corner: Corner| {
-        let (x0, y0) = origin(corner);
+    let hidden = |(x0, y0): Pixel| {
         drawn
             .iter()
             .filter(|&&(x, y)| x >= x0 && x <= x0 + box_w && y >= y0 && y <= y0 + box_h)
             .count()
     };
-    let corner = [
-        Corner::UpperRight,
-        Corner::UpperLeft,
-        Corner::LowerRight,
-        Corner::LowerLeft,
-        Corner::MiddleRight,
-        Corner::MiddleLeft,
-    ]
-    .into_iter()
-    .min_by_key(|&c| hidden(c))
-    .unwrap_or(Corner::UpperRight);
-    let (x0, y0) = origin(corner);
-
-    plot_area.draw(&Rectangle::new(
-        [(x0, y0), (x0 + box_w, y0 + box_h)],
-        WHITE.mix(0.85).filled(),
-    ))?;
-    plot_area.draw(&Rectangle::new(
-        [(x0, y0), (x0 + box_w, y0 + box_h)],
-        RGBColor(120, 120, 120).stroke_width(1),
-    ))?;
-    for (row, (index, series)) in entries.iter().enumerate() {
-        let color = series_color(series.color.unwrap_or(*index));
-        let line_style = color.stroke_width(LINE_WIDTH);
-        let yc = y0 + LEGEND_PAD + LEGEND_ROW * row as i32 + (LEGEND_ROW - 4) / 2;
-        let sx = x0 + LEGEND_PAD;
-        match series.style {
-            Style::Line | Style::LinePoints => {
-                plot_area.draw(&PathElement::new(
-                    vec![(sx, yc), (sx + LEGEND_SAMPLE, yc)],
-                    line_style,
-                ))?;
-            }
-            Style::Dashed => {
-                for (a, b) in [(0, 8), (12, 20), (24, LEGEND_SAMPLE)] {
-                    plot_area.draw(&PathElement::new(
-                        vec![(sx + a, yc), (sx + b, yc)],
-                        line_style,
-                    ))?;
-                }
-            }
-            Style::Points => {}
-        }
-        if matches!(series.style, Style::Points | Style::LinePoints) {
-            plot_area.draw(&Circle::new(
-                (sx + LEGEND_SAMPLE / 2, yc),
-                MARKER_RADIUS,
-                color.filled(),
-            ))?;
-        }
-        plot_area.draw(&Text::new(
-            series.label.clone(),
-            (sx + LEGEND_SAMPLE + LEGEND_GAP, yc),
-            text_style.clone(),
-        ))?;
-    }
-    Ok(())
+    Ok(places
+        .into_iter()
+        .min_by_key(|&p| hidden(p))
+        .unwrap_or(places[0]))
 }
 
 // ---------------------------------------------------------------------------
@@ -1344,6 +1305,30 @@ mod tests {
         };
         assert_eq!(f.format(-0.0), "0.00");
         assert_eq!(f.format(-0.001), "0.00");
+    }
+
+    #[test]
+    fn legend_goes_where_the_data_are_not() {
+        ensure_font().unwrap();
+        let mut svg = String::new();
+        let root = SVGBackend::with_string(&mut svg, DEFAULT_SIZE).into_drawing_area();
+        let ctx = ChartBuilder::on(&root)
+            .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+            .unwrap();
+        // Data along the top right, where the legend would go first.
+        let crowd = (0..100)
+            .map(|i| (0.5 + 0.005 * f64::from(i), 0.95))
+            .collect();
+        let chart = Chart::default()
+            .with_series(Series::new("crowd", crowd, Style::Points))
+            .with_series(Series::new("empty", vec![], Style::Line));
+        let font = TextStyle::from((FONT, LEGEND_FONT_SIZE).into_font());
+        let origin = legend_origin(ctx.plotting_area(), &chart, &font).unwrap();
+        assert_eq!(
+            origin,
+            (LEGEND_INSET, LEGEND_INSET),
+            "not the upper left corner"
+        );
     }
 
     #[test]
