@@ -670,7 +670,12 @@ where
     Ok(widest + Y_TICK_PAD + desc)
 }
 
-/// Area below an optional caption.
+/// Smallest font size a caption is shrunk to so that it fits the width of its area.
+const MIN_TITLE_FONT_SIZE: u32 = 10;
+
+/// Area below an optional caption, drawn at font `size` or, if it is wider than the area at
+/// that size, at the largest smaller size that fits (plotters centres a caption and cuts what
+/// does not fit at both ends).
 fn below_title<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
@@ -680,10 +685,21 @@ where
     DB::ErrorType: 'static,
 {
     if title.is_empty() {
-        Ok(area.clone())
-    } else {
-        Ok(area.titled(title, (FONT, size).into_font().color(&BLACK))?)
+        return Ok(area.clone());
     }
+    let room = area
+        .dim_in_pixel()
+        .0
+        .saturating_sub(MARGIN_LEFT + MARGIN_RIGHT);
+    let mut size = size;
+    while size > MIN_TITLE_FONT_SIZE {
+        let (w, _) = area.estimate_text_size(title, &(FONT, size).into_font().into())?;
+        if w <= room {
+            break;
+        }
+        size -= 1;
+    }
+    Ok(area.titled(title, (FONT, size).into_font().color(&BLACK))?)
 }
 
 fn render_single<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, chart: &Chart) -> Result<()>
