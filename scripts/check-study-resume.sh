@@ -22,7 +22,7 @@ start=$(date +%s)
 "$bin" study "$study" --out "$out/resumed" --threads 2 > "$out/killed.log" 2>&1 &
 pid=$!
 # The journal has a header line, then one line per finished point.
-until [ "$(wc -l < "$out/resumed/journal.csv" 2>/dev/null || echo 0)" -gt "$half" ]; do sleep 1; done
+until [ "$({ wc -l < "$out/resumed/journal.csv"; } 2>/dev/null || echo 0)" -gt "$half" ]; do sleep 1; done
 kill -9 "$pid"
 wait "$pid" || true
 echo "killed after $(($(date +%s) - start)) s with $(($(wc -l < "$out/resumed/journal.csv") - 1)) points in the journal"
