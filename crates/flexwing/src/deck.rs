@@ -355,17 +355,25 @@ impl Deck {
     /// the mass centre and the reference axis, stiffness), in member-name order, after the
     /// conversions of `cg_chord` and `inertia_about`.
     pub fn section_summaries(&self) -> Result<Vec<SectionSummary>, DeckError> {
-        self.members
-            .iter()
-            .map(|(name, member)| {
-                let prefix = format!("members.{name}.section");
-                let inertia = sections::inertia(&prefix, &member.section, member.aero.as_ref())?;
-                let section = sections::build(&prefix, &member.section, &inertia)?;
-                let section = sections::scaled(section, self.structure.stiffness_factor)?;
-                Ok(sections::summary(name, &member.section, &inertia, &section))
-            })
-            .collect::<Result<_, FieldError>>()
-            .map_err(|e| e.in_file(&self.file_name))
+        let mut out = Vec::new();
+        for (name, member) in &self.members {
+            let given = mesh::member_sections(&format!("members.{name}"), member)
+                .map_err(|e| e.in_file(&self.file_name))?;
+            let segmented = member.segment_sections.is_some();
+            for (i, (prefix, input)) in given.into_iter().enumerate() {
+                let summary = (|| {
+                    let inertia = sections::inertia(&prefix, input, member.aero.as_ref())?;
+                    let section = sections::build(&prefix, input, &inertia)?;
+                    let section = sections::scaled(section, self.structure.stiffness_factor)?;
+                    let mut summary = sections::summary(name, input, &inertia, &section);
+                    summary.segment = segmented.then_some(i);
+                    Ok::<_, FieldError>(summary)
+                })()
+                .map_err(|e| e.in_file(&self.file_name))?;
+                out.push(summary);
+            }
+        }
+        Ok(out)
     }
 
     /// File name the deck was parsed under (used in error messages).

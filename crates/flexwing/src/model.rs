@@ -206,6 +206,10 @@ pub struct LumpedMass {
     pub offset: Vector3<f64>,
     /// Inertia about its own mass centre, a-components [kg m^2].
     pub inertia: Matrix3<f64>,
+    /// How it is smeared into the elements ([`Model::element_masses`]): `false` (the default
+    /// of the deck), all into one element at its node; `true`, shared equally by every
+    /// element that meets at its node.
+    pub shared: bool,
 }
 
 /// Motion of frame a relative to the inertial frame (§1.4, §2.5).
@@ -257,6 +261,43 @@ impl Model {
     /// Member by name.
     pub fn member_by_name(&self, name: &str) -> Option<&Member> {
         self.members.iter().find(|m| m.name == name)
+    }
+
+    /// The 6x6 mass matrix of every element (about its reference axis, b-components, per unit
+    /// length) with the lumped masses smeared into it (theory §3.4), each as a rigid body at
+    /// its offset from the element midpoint: a lumped mass goes to the first element that
+    /// starts at its node, or else to the first that ends there; a `shared` one is split
+    /// equally among all elements that meet at its node. A lumped mass whose node is out of
+    /// range or has no element is skipped (the system builder reports it).
+    pub fn element_masses(&self) -> Vec<nalgebra::Matrix6<f64>> {
+        let conn = self.node_connectivity();
+        let mut masses: Vec<nalgebra::Matrix6<f64>> =
+            self.elements.iter().map(|e| e.section.mass).collect();
+        for lm in &self.lumped_masses {
+            let Some((starts, ends)) = conn.get(lm.node) else {
+                continue;
+            };
+            let targets: Vec<usize> = if lm.shared {
+                starts.iter().chain(ends).copied().collect()
+            } else {
+                starts
+                    .first()
+                    .or(ends.first())
+                    .copied()
+                    .into_iter()
+                    .collect()
+            };
+            let share = 1.0 / targets.len().max(1) as f64;
+            for e in targets {
+                let el = &self.elements[e];
+                let cba = el.c_ab.transpose();
+                let eta = cba * (self.nodes[lm.node].position + lm.offset - el.midpoint);
+                let j_b = cba * lm.inertia * el.c_ab;
+                masses[e] += crate::section::rigid_body_mass(share * lm.mass, &eta, &(j_b * share))
+                    / el.length;
+            }
+        }
+        masses
     }
 
     /// Elements that start at / end at each node: (starting, ending).

@@ -180,6 +180,7 @@ fn tree_model(rng: &mut Rng) -> Model {
             mass: 3.0,
             offset: Vector3::new(0.1, 0.2, -0.1),
             inertia: Matrix3::new(0.4, 0.01, 0.0, 0.01, 0.3, 0.02, 0.0, 0.02, 0.5),
+            shared: false,
         }],
         gravity: Vector3::new(0.0, 0.0, -9.81),
         frame: FrameMotion {

@@ -58,12 +58,24 @@ pub(super) fn tip_load_flutter(dir: &Path, report: &mut String) -> Result<TipLoa
         },
         TipLoadVariant {
             label: "psi = +0.2",
-            edit: |d| wing_member(d).section.psi = Some(0.2),
+            edit: |d| {
+                wing_member(d)
+                    .section
+                    .as_mut()
+                    .expect("the Patil wing has one section")
+                    .psi = Some(0.2)
+            },
             paper: &FIG8_FLUTTER_VS_TIP_LOAD_PSI_PLUS,
         },
         TipLoadVariant {
             label: "psi = -0.2",
-            edit: |d| wing_member(d).section.psi = Some(-0.2),
+            edit: |d| {
+                wing_member(d)
+                    .section
+                    .as_mut()
+                    .expect("the Patil wing has one section")
+                    .psi = Some(-0.2)
+            },
             paper: &FIG8_FLUTTER_VS_TIP_LOAD_PSI_MINUS,
         },
         TipLoadVariant {

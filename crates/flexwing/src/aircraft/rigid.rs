@@ -1981,6 +1981,7 @@ mod tests {
             mass: 50.0,
             offset: Vector3::zeros(),
             inertia: Matrix3::identity() * 200.0,
+            shared: false,
         });
         m.controls = vec![
             Control {
@@ -2048,6 +2049,7 @@ mod tests {
             mass: pm,
             offset: Vector3::new(0.0, 0.0, h),
             inertia: Matrix3::from_diagonal(&Vector3::from(j)),
+            shared: false,
         });
         let mp = mass_properties(&model);
         let mb = mu * l;

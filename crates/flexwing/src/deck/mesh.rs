@@ -29,8 +29,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::de::child;
 use super::schema::{
-    ControlInput, ControlKindInput, Deck, LumpedInertia, MemberInput, SuctionUpwashSetting,
-    SupportKind,
+    ControlInput, ControlKindInput, Deck, LumpedInertia, MemberInput, SectionInput, SmearSetting,
+    SuctionUpwashSetting, SupportKind,
 };
 use super::validate::limits::{
     GYRATION_RANGE, MAX_CURVATURE, MAX_ELEMENTS_PER_MEMBER, MAX_FLAP_COEFFICIENT, MAX_LENGTH,
@@ -127,6 +127,7 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
             mass: body.mass,
             offset: Vector3::from(body.offset),
             inertia,
+            shared: body.smear == SmearSetting::Shared,
         });
     }
 
@@ -199,6 +200,7 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
         controls,
         trim,
     };
+    check_massless_elements(deck, &model)?;
     if let Some(flight) = &deck.flight {
         let angle = flight.root_aoa_deg.to_radians();
         model.pitch_about_a1(angle);
@@ -356,6 +358,8 @@ struct Geometry<'d> {
     nodes: Vec<(Vector3<f64>, Option<&'d str>)>,
     /// Frame C^ab and length of each element.
     elements: Vec<(Matrix3<f64>, f64)>,
+    /// Segment of the polyline (index into the member's points) each element lies on.
+    segments: Vec<usize>,
 }
 
 /// A key point of a member's polyline: name and coordinates.
@@ -412,9 +416,14 @@ impl Mesh {
         direction(&field("b2"), &member.b2)?;
         finite3(&field("curvature"), &member.curvature)?;
         bounded3(&field("curvature"), &member.curvature, MAX_CURVATURE, "1/m")?;
-        let inertia = sections::inertia(&field("section"), &member.section, member.aero.as_ref())?;
-        let section = sections::build(&field("section"), &member.section, &inertia)?;
-        let section = sections::scaled(section, deck.structure.stiffness_factor)?;
+        let given = member_sections(&prefix, member)?;
+        let mut built = Vec::with_capacity(given.len());
+        for (section_field, input) in &given {
+            let inertia = sections::inertia(section_field, input, member.aero.as_ref())?;
+            let section = sections::build(section_field, input, &inertia)?;
+            let section = sections::scaled(section, deck.structure.stiffness_factor)?;
+            built.push((inertia, section));
+        }
         let airfoil = member
             .aero
             .filter(|a| a.enabled)
@@ -471,7 +480,11 @@ impl Mesh {
         };
 
         let member_length: f64 = geometry.elements.iter().map(|(_, l)| l).sum();
-        section_plausible(&field("section"), member, &inertia, member_length)?;
+        for ((section_field, input), (inertia, _)) in given.iter().zip(&built) {
+            if !input.massless {
+                section_plausible(section_field, member, input, inertia, member_length)?;
+            }
+        }
 
         let member_index = self.members.len();
         let first_element = self.elements.len();
@@ -490,9 +503,15 @@ impl Mesh {
             };
             node_ids.push(id);
         }
-        for (e, (c_ab, length)) in geometry.elements.into_iter().enumerate() {
+        for (e, ((c_ab, length), segment)) in geometry
+            .elements
+            .into_iter()
+            .zip(geometry.segments)
+            .enumerate()
+        {
             let nodes = [node_ids[e], node_ids[e + 1]];
             let midpoint = 0.5 * (self.nodes[nodes[0]].position + self.nodes[nodes[1]].position);
+            let section = &built[segment.min(built.len() - 1)].1;
             self.elements.push(Element {
                 nodes,
                 length,
@@ -823,6 +842,111 @@ impl Mesh {
     }
 }
 
+/// Every element of a massless section (`massless = true`) must get a positive definite mass
+/// matrix from the lumped masses smeared into it ([`Model::element_masses`]: each lumped mass
+/// goes to the element that starts at its point, the last point's to the element that ends
+/// there). The error names the section's `massless` field, the element and its points.
+fn check_massless_elements(deck: &Deck, model: &Model) -> Result<(), FieldError> {
+    let masses = model.element_masses();
+    for member in &model.members {
+        let Some(input) = deck.members.get(&member.name) else {
+            continue;
+        };
+        let prefix = child("members", &member.name);
+        let given = member_sections(&prefix, input)?;
+        let mut segment = 0;
+        for e in member.elements.clone() {
+            let el = &model.elements[e];
+            let (field, section) = &given[segment.min(given.len() - 1)];
+            if el.nodes[1] < model.nodes.len() && model.nodes[el.nodes[1]].name.is_some() {
+                segment += 1;
+            }
+            if !section.massless {
+                continue;
+            }
+            let m = masses[e];
+            let scale = m.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            let eig = m.symmetric_eigenvalues();
+            let smallest = eig.iter().fold(f64::INFINITY, |a, &x| a.min(x));
+            if scale > 0.0 && smallest > 1e-12 * scale && m.cholesky().is_some() {
+                continue;
+            }
+            let point = |n: usize| {
+                model.nodes[n].name.clone().map_or_else(
+                    || format!("an interior node at {}", fmt_vec(&model.nodes[n].position)),
+                    |p| format!("`{p}`"),
+                )
+            };
+            let local = e - member.elements.start;
+            let got = if scale == 0.0 {
+                "no lumped mass".to_owned()
+            } else {
+                format!(
+                    "lumped masses whose mass matrix is not positive definite (smallest \
+                     eigenvalue {smallest:e}: a point mass without a full inertia tensor has no \
+                     inertia about the axes through it)"
+                )
+            };
+            return Err(FieldError::new(
+                child(field, "massless"),
+                format!(
+                    "element {local} of member {} (from {} to {}) has a massless section and gets \
+                     {got}; its mass comes only from the [[lumped_masses]] smeared into it, each \
+                     into the element that starts at its point (the last point's into the \
+                     element that ends there): add a lumped mass with a positive definite \
+                     inertia at {}, and use one element per segment of a massless section",
+                    member.name,
+                    point(el.nodes[0]),
+                    point(el.nodes[1]),
+                    point(el.nodes[0]),
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The sections of a member with their field paths: its one `section`, or one of
+/// `segment_sections` per segment of its polyline (`points.len() - 1`). Exactly one of the two
+/// must be given.
+pub(crate) fn member_sections<'m>(
+    prefix: &str,
+    member: &'m MemberInput,
+) -> Result<Vec<(String, &'m SectionInput)>, FieldError> {
+    match (&member.section, &member.segment_sections) {
+        (Some(_), Some(_)) => Err(FieldError::new(
+            child(prefix, "segment_sections"),
+            "give either `section` (one for the whole member) or `segment_sections` (one per \
+             segment of `points`), not both",
+        )),
+        (None, None) => Err(FieldError::new(
+            child(prefix, "section"),
+            "required field is missing (or give `segment_sections`, one section per segment of \
+             `points`)",
+        )),
+        (Some(s), None) => Ok(vec![(child(prefix, "section"), s)]),
+        (None, Some(list)) => {
+            let segments = member.points.len().saturating_sub(1);
+            if list.len() != segments {
+                return Err(FieldError::new(
+                    child(prefix, "segment_sections"),
+                    format!(
+                        "needs one section per segment of `points`: {} points make {segments} \
+                         segments, but {} sections are given",
+                        member.points.len(),
+                        list.len()
+                    ),
+                ));
+            }
+            Ok(list
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (format!("{prefix}.segment_sections[{i}]"), s))
+                .collect())
+        }
+    }
+}
+
 /// Geometry of a straight (possibly twisted) member along its polyline.
 fn straight<'d>(
     prefix: &str,
@@ -869,6 +993,7 @@ fn straight<'d>(
     let mut geometry = Geometry {
         nodes: vec![(keys[0].position, Some(keys[0].name))],
         elements: Vec::with_capacity(member.elements),
+        segments: Vec::with_capacity(member.elements),
     };
     let mut s_start = 0.0;
     for (i, pair) in keys.windows(2).enumerate() {
@@ -893,6 +1018,7 @@ fn straight<'d>(
         for j in 0..n {
             let s_mid = s_start + (j as f64 + 0.5) * dl;
             geometry.elements.push((c0 * frame_rotation(k, s_mid), dl));
+            geometry.segments.push(i);
             if j + 1 == n {
                 geometry.nodes.push((b.position, Some(b.name)));
             } else {
@@ -992,6 +1118,7 @@ fn curved<'d>(
     let mut geometry = Geometry {
         nodes: Vec::with_capacity(n + 1),
         elements: Vec::with_capacity(n),
+        segments: vec![0; n],
     };
     geometry.nodes.push((start.position, Some(start.name)));
     for j in 0..n {
@@ -1170,6 +1297,7 @@ fn lumped_inertia(
 fn section_plausible(
     prefix: &str,
     member: &MemberInput,
+    input: &SectionInput,
     s: &crate::section::Inertia,
     length: f64,
 ) -> Result<(), FieldError> {
@@ -1200,7 +1328,7 @@ fn section_plausible(
         Some(a) => (a.chord, format!("the chord {} m", a.chord)),
         None => (length, format!("the member length {length:.6} m")),
     };
-    let cg_key = if member.section.cg_chord.is_some() {
+    let cg_key = if input.cg_chord.is_some() {
         "cg_chord"
     } else {
         "cg"

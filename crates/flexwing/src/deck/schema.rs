@@ -127,8 +127,15 @@ pub struct MemberInput {
     /// Arc length of a curved member [m]; only when k2 or k3 is nonzero.
     #[serde(default)]
     pub length: Option<f64>,
-    /// Cross-section properties, constant along the member.
-    pub section: SectionInput,
+    /// Cross-section properties, constant along the member (required unless
+    /// `segment_sections` is given).
+    #[serde(default)]
+    pub section: Option<SectionInput>,
+    /// One cross-section per segment of `points` (`points.len() - 1` of them, in order),
+    /// instead of `section`: the elements of segment i get section i (`[[members.NAME.
+    /// segment_sections]]`, e.g. a beam model with a stiffness per element).
+    #[serde(default)]
+    pub segment_sections: Option<Vec<SectionInput>>,
     /// Airfoil data for a lifting member (optional; `enabled = false` switches its airloads off).
     #[serde(default)]
     pub aero: Option<AeroSettings>,
@@ -339,14 +346,32 @@ pub struct SectionInput {
     /// Full 6x6 flexibility matrix S (instead of the shorthand).
     #[serde(default)]
     pub compliance: Option<Vec<Vec<f64>>>,
-    /// Mass per unit length [kg/m].
-    pub mu: f64,
-    /// Torsional mass moment of inertia per length about the mass centre [kg m].
-    pub i11: f64,
-    /// Flatwise rotary inertia per length about the mass centre [kg m].
-    pub i22: f64,
-    /// Edgewise rotary inertia per length about the mass centre [kg m].
-    pub i33: f64,
+    /// 4x4 stiffness of (extension, torsion, bending about b2, bending about b3) with both
+    /// shears rigid (instead of the shorthand): the strain-based beam stiffness of Su &
+    /// Cesnik, K11 axial ... K44 in-plane bending with their couplings. S is its inverse in
+    /// rows and columns 1, 4, 5, 6 and zero in the shear rows.
+    #[serde(default)]
+    pub stiffness4: Option<Vec<Vec<f64>>>,
+    /// Mass per unit length [kg/m] (required unless `massless`).
+    #[serde(default)]
+    pub mu: Option<f64>,
+    /// Torsional mass moment of inertia per length about the mass centre [kg m] (required
+    /// unless `massless`).
+    #[serde(default)]
+    pub i11: Option<f64>,
+    /// Flatwise rotary inertia per length about the mass centre [kg m] (required unless
+    /// `massless`).
+    #[serde(default)]
+    pub i22: Option<f64>,
+    /// Edgewise rotary inertia per length about the mass centre [kg m] (required unless
+    /// `massless`).
+    #[serde(default)]
+    pub i33: Option<f64>,
+    /// A section without distributed mass (default false): its inertia comes only from the
+    /// `[[lumped_masses]]` smeared into its elements, which must make every element's mass
+    /// matrix positive definite (checked). `mu`, the inertias and `cg` must then be absent.
+    #[serde(default)]
+    pub massless: bool,
     /// Product of inertia per length about the mass centre [kg m] (default 0).
     #[serde(default)]
     pub i23: f64,
@@ -494,6 +519,22 @@ pub struct LumpedMassInput {
     /// Inertia about the body's own mass centre, a-components [kg m^2] (default 0).
     #[serde(default)]
     pub inertia: Option<LumpedInertia>,
+    /// How the body is smeared into the elements at its point (default "first"): "first",
+    /// all into the first element that starts at the point (or ends there); "shared", split
+    /// equally among all elements that meet there.
+    #[serde(default)]
+    pub smear: SmearSetting,
+}
+
+/// Deck spelling of [`crate::model::LumpedMass::shared`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SmearSetting {
+    /// All into the first element that starts at the point, or else the first that ends there.
+    #[default]
+    First,
+    /// Split equally among every element that meets at the point.
+    Shared,
 }
 
 /// Inertia of a lumped mass: principal values along a1, a2, a3, or a full symmetric matrix.

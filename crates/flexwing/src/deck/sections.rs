@@ -70,6 +70,52 @@ pub(crate) fn inertia(
             [(a.reference_axis - x) * a.chord, 0.0]
         }
     };
+    if s.massless {
+        for (key, present) in [
+            ("mu", s.mu.is_some()),
+            ("i11", s.i11.is_some()),
+            ("i22", s.i22.is_some()),
+            ("i33", s.i33.is_some()),
+            ("i23", s.i23 != 0.0),
+            ("cg", s.cg.is_some()),
+            ("cg_chord", s.cg_chord.is_some()),
+            ("inertia_about", s.inertia_about != InertiaAxis::MassCentre),
+        ] {
+            if present {
+                return Err(FieldError::new(
+                    field(key),
+                    format!(
+                        "a massless section (massless = true) has no distributed mass: remove \
+                         `{key}` (its inertia is that of the [[lumped_masses]] smeared into its \
+                         elements), or set massless = false"
+                    ),
+                ));
+            }
+        }
+        return Ok(Inertia {
+            mu: 0.0,
+            cg: [0.0, 0.0],
+            i11: 0.0,
+            i22: 0.0,
+            i33: 0.0,
+            i23: 0.0,
+        });
+    }
+    let required = |v: Option<f64>, key: &str| {
+        v.ok_or_else(|| {
+            FieldError::new(
+                field(key),
+                "required field is missing (a section needs mu, i11, i22 and i33; or \
+                 `massless = true` for one whose mass is all in [[lumped_masses]])",
+            )
+        })
+    };
+    let (mu, i11, i22, i33) = (
+        required(s.mu, "mu")?,
+        required(s.i11, "i11")?,
+        required(s.i22, "i22")?,
+        required(s.i33, "i33")?,
+    );
     for (key, v) in [("i23", s.i23), ("cg", cg[0]), ("cg", cg[1])] {
         if !v.is_finite() {
             return Err(FieldError::new(
@@ -79,28 +125,27 @@ pub(crate) fn inertia(
         }
     }
     let mut inertia = Inertia {
-        mu: s.mu,
+        mu,
         cg,
-        i11: s.i11,
-        i22: s.i22,
-        i33: s.i33,
+        i11,
+        i22,
+        i33,
         i23: s.i23,
     };
     // Convert only a sensible input: a non-positive mu or inertia is reported as given by the
     // mass-matrix checks.
-    if s.inertia_about == InertiaAxis::ReferenceAxis && s.mu.is_finite() && s.mu > 0.0 {
+    if s.inertia_about == InertiaAxis::ReferenceAxis && mu.is_finite() && mu > 0.0 {
         let [c2, c3] = cg;
-        let mu = s.mu;
         for (key, given, d2, what, slot) in [
             (
                 "i11",
-                s.i11,
+                i11,
                 c2 * c2 + c3 * c3,
                 "cg2^2 + cg3^2",
                 &mut inertia.i11,
             ),
-            ("i22", s.i22, c3 * c3, "cg3^2", &mut inertia.i22),
-            ("i33", s.i33, c2 * c2, "cg2^2", &mut inertia.i33),
+            ("i22", i22, c3 * c3, "cg3^2", &mut inertia.i22),
+            ("i33", i33, c2 * c2, "cg2^2", &mut inertia.i33),
         ] {
             let converted = given - mu * d2;
             if given.is_finite() && given > 0.0 && converted <= 0.0 {
@@ -131,11 +176,43 @@ pub(crate) fn build(
     inertia: &Inertia,
 ) -> Result<Section, FieldError> {
     let field = |k: &str| format!("{prefix}.{k}");
-    let inertia = *inertia;
+    // A massless section is built with a placeholder (unit) inertia, which passes the mass
+    // checks, and its mass matrix zeroed at the end; the model-wide check in the mesh makes
+    // sure the lumped masses give each of its elements a positive definite mass matrix.
+    let inertia = if s.massless {
+        Inertia {
+            mu: 1.0,
+            cg: [0.0, 0.0],
+            i11: 1.0,
+            i22: 1.0,
+            i33: 1.0,
+            i23: 0.0,
+        }
+    } else {
+        *inertia
+    };
     let mass = inertia
         .mass_matrix()
         .map_err(|e| section_error(prefix, None, e))?;
-    magnitude(&field("mu"), s.mu, MU_RANGE, "kg/m")?;
+    if !s.massless {
+        magnitude(&field("mu"), inertia.mu, MU_RANGE, "kg/m")?;
+    }
+    let mut section = stiffness_section(prefix, s, &inertia, mass)?;
+    if s.massless {
+        section.mass = Matrix6::zeros();
+    }
+    Ok(section)
+}
+
+/// The section of `s` with the mass matrix `mass` (of `inertia`): the stiffness shorthand or
+/// the full matrix, checked.
+fn stiffness_section(
+    prefix: &str,
+    s: &SectionInput,
+    inertia: &Inertia,
+    mass: Matrix6<f64>,
+) -> Result<Section, FieldError> {
+    let field = |k: &str| format!("{prefix}.{k}");
     // The shorthand stiffnesses: positive (checked with their own message when the section is
     // built) and within the plausible range, so that their reciprocals stay finite.
     for (key, v) in [
@@ -172,6 +249,29 @@ pub(crate) fn build(
         .filter_map(|(k, present)| present.then_some(*k))
         .collect();
 
+    if let Some(k4) = &s.stiffness4 {
+        let others: Vec<&str> = given
+            .iter()
+            .copied()
+            .chain(s.stiffness.as_ref().map(|_| "stiffness"))
+            .chain(s.compliance.as_ref().map(|_| "compliance"))
+            .collect();
+        if !others.is_empty() {
+            return Err(FieldError::new(
+                field("stiffness4"),
+                format!(
+                    "a `stiffness4` matrix cannot be combined with {}; give one form of the \
+                     stiffness",
+                    others.join(", ")
+                ),
+            ));
+        }
+        let compliance = compliance_of_stiffness4(&field("stiffness4"), k4)?;
+        let section = Section::from_compliance(compliance, mass)
+            .map_err(|e| section_error(prefix, Some("stiffness4"), e))?;
+        flexibility_bounded(&field("stiffness4"), &section)?;
+        return Ok(section);
+    }
     match (&s.stiffness, &s.compliance) {
         (Some(_), Some(_)) => Err(FieldError::new(
             field("compliance"),
@@ -242,7 +342,7 @@ pub(crate) fn build(
                 ei3: placeholder(ei3),
                 psi,
             };
-            let mut section = Section::from_properties(&stiffness, &inertia)
+            let mut section = Section::from_properties(&stiffness, inertia)
                 .map_err(|e| section_error(prefix, None, e))?;
             for (i, r) in [(3, gj), (4, ei2), (5, ei3)] {
                 if r == Rigidity::Rigid {
@@ -291,6 +391,82 @@ fn flexibility_bounded(field: &str, section: &Section) -> Result<(), FieldError>
         ));
     }
     Ok(())
+}
+
+/// Rows and columns of the 6x6 section (extension, shear 2, shear 3, torsion, bending about
+/// b2, bending about b3) that the 4x4 `stiffness4` (extension, torsion, bending about b2,
+/// bending about b3) fills.
+pub const STIFFNESS4_INDICES: [usize; 4] = [0, 3, 4, 5];
+
+/// The 6x6 flexibility of a 4x4 stiffness with rigid shears: the inverse of the 4x4 in rows and
+/// columns [`STIFFNESS4_INDICES`], zero elsewhere. Checks the shape, finiteness, symmetry (to
+/// 1e-9 relative) and positive definiteness of the 4x4, each error naming `field`.
+pub(crate) fn compliance_of_stiffness4(
+    field: &str,
+    rows: &[Vec<f64>],
+) -> Result<Matrix6<f64>, FieldError> {
+    if rows.len() != 4 || rows.iter().any(|r| r.len() != 4) {
+        let shape: Vec<String> = rows.iter().map(|r| r.len().to_string()).collect();
+        return Err(FieldError::new(
+            field,
+            format!(
+                "must be a 4x4 array of numbers (extension, torsion, bending about b2, bending \
+                 about b3; got {} rows of lengths [{}])",
+                rows.len(),
+                shape.join(", ")
+            ),
+        ));
+    }
+    let mut k = nalgebra::Matrix4::zeros();
+    for (i, row) in rows.iter().enumerate() {
+        for (j, &v) in row.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(FieldError::new(
+                    format!("{field}[{i}][{j}]"),
+                    format!("must be finite (got {v})"),
+                ));
+            }
+            k[(i, j)] = v;
+        }
+    }
+    for i in 0..4 {
+        for j in 0..i {
+            let scale = (k[(i, i)].abs() * k[(j, j)].abs())
+                .sqrt()
+                .max(f64::MIN_POSITIVE);
+            if (k[(i, j)] - k[(j, i)]).abs() > 1e-9 * scale {
+                return Err(FieldError::new(
+                    format!("{field}[{i}][{j}]"),
+                    format!(
+                        "the 4x4 stiffness must be symmetric: entry [{i}][{j}] = {} differs from \
+                         [{j}][{i}] = {}",
+                        k[(i, j)],
+                        k[(j, i)]
+                    ),
+                ));
+            }
+        }
+    }
+    let k = (k + k.transpose()) * 0.5;
+    let inverse = k
+        .cholesky()
+        .map(|c| c.inverse())
+        .filter(|s| s.iter().all(|x| x.is_finite()))
+        .ok_or_else(|| {
+            FieldError::new(
+                field,
+                "the 4x4 stiffness is not positive definite (a coupling larger than the \
+                 stiffnesses it couples allow, or a non-positive diagonal)",
+            )
+        })?;
+    let mut s = Matrix6::zeros();
+    for (a, &i) in STIFFNESS4_INDICES.iter().enumerate() {
+        for (b, &j) in STIFFNESS4_INDICES.iter().enumerate() {
+            s[(i, j)] = inverse[(a, b)];
+        }
+    }
+    // Exactly symmetric, as the section checks want it.
+    Ok((s + s.transpose()) * 0.5)
 }
 
 /// A 6x6 matrix from nested arrays, checking the shape and that all entries are finite.
@@ -399,6 +575,8 @@ pub enum SectionStiffness {
     Stiffness(Vec<Vec<f64>>),
     /// A full 6x6 flexibility matrix S (rows).
     Compliance(Vec<Vec<f64>>),
+    /// A 4x4 stiffness of extension, torsion and the two bendings, shears rigid (rows).
+    Stiffness4(Vec<Vec<f64>>),
 }
 
 /// The derived values of one member's section, as the solver uses them (`static --json`).
@@ -406,6 +584,14 @@ pub enum SectionStiffness {
 pub struct SectionSummary {
     /// Member name.
     pub member: String,
+    /// The segment of the member's polyline, for a member with `segment_sections` (absent
+    /// otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub segment: Option<usize>,
+    /// Whether the section is massless (`massless = true`: mu and the inertias are zero, the
+    /// lumped masses carry the inertia).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub massless: bool,
     /// Mass per unit length mu [kg/m].
     pub mu: f64,
     /// Mass-centre offset from the reference axis [m], b-components [cg2, cg3].
@@ -442,6 +628,9 @@ pub(crate) fn summary(
             .collect()
     };
     let stiffness = match (&s.stiffness, &s.compliance) {
+        _ if s.stiffness4.is_some() => {
+            SectionStiffness::Stiffness4(s.stiffness4.clone().unwrap_or_default())
+        }
         (Some(k), _) => SectionStiffness::Stiffness(k.clone()),
         (None, Some(c)) => SectionStiffness::Compliance(c.clone()),
         (None, None) => SectionStiffness::Shorthand {
@@ -456,6 +645,8 @@ pub(crate) fn summary(
     };
     SectionSummary {
         member: name.to_owned(),
+        segment: None,
+        massless: s.massless,
         mu,
         cg: inertia.cg,
         cg_convention: CG_CONVENTION,

@@ -31,7 +31,6 @@ use crate::beam::element::{ElementConstants, LoadState};
 use crate::beam::{BeamElement, NodeConditions, NodeLoad};
 use crate::error::{ModelError, SolveError};
 use crate::model::{Model, Support};
-use crate::section::rigid_body_mass;
 use component::{DynComponent, JacobianSink, Rows, StateView};
 
 pub use component::{Component, Pattern};
@@ -230,24 +229,15 @@ impl System {
             }
         }
         // Element masses, with lumped masses smeared into an adjacent element (§3.4).
-        let mut masses: Vec<nalgebra::Matrix6<f64>> =
-            model.elements.iter().map(|e| e.section.mass).collect();
         for (i, lm) in model.lumped_masses.iter().enumerate() {
             if lm.node >= nn {
                 return Err(bad_node(format!("lumped mass {i}"), lm.node));
             }
-            let e = conn[lm.node]
-                .0
-                .first()
-                .or(conn[lm.node].1.first())
-                .copied()
-                .ok_or(ModelError::IsolatedNode { node: lm.node })?;
-            let el = &model.elements[e];
-            let cba = el.c_ab.transpose();
-            let eta = cba * (model.nodes[lm.node].position + lm.offset - el.midpoint);
-            let j_b = cba * lm.inertia * el.c_ab;
-            masses[e] += rigid_body_mass(lm.mass, &eta, &j_b) / el.length;
+            if conn[lm.node].0.is_empty() && conn[lm.node].1.is_empty() {
+                return Err(ModelError::IsolatedNode { node: lm.node });
+            }
         }
+        let masses = model.element_masses();
         let mut elements = Vec::with_capacity(ne);
         for (e, el) in model.elements.iter().enumerate() {
             if !(el.length > 0.0 && el.length.is_finite()) {
