@@ -31,7 +31,7 @@ ROOT = os.path.dirname(HERE)
 
 CHORD = 0.1  # [m] docs/pazy.md: Avin et al. 2022 give 0.1 m; the GFEM section spans 0.0989 m
 REFERENCE_AXIS = 0.44
-SPANWISE = False  # write the [members.wing.aero.spanwise] table
+SPANWISE = True  # write the [members.wing.aero.spanwise] table
 
 
 def read(data, name):
@@ -130,6 +130,12 @@ def deck(data, skin):
             + "]"
         )
         w("")
+    w("# Tip-loss factor on the lift slope (docs/deck.md; off by default, switch on with")
+    w("# --set wing.aero.tip_loss.enabled=true): F = (2/pi) arccos(exp(-pi d / decay_length)).")
+    w("[members.wing.aero.tip_loss]")
+    w("enabled = false")
+    w("decay_length = 0.1       # one chord")
+    w("")
     for r in stiff:
         e = int(r["element"])
         k = {key: float(r[col]) for key, col in [

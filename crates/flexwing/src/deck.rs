@@ -465,7 +465,7 @@ impl Deck {
         for m in self.members.values() {
             size.elements = size.elements.saturating_add(m.elements);
             size.nodes = size.nodes.saturating_add(m.elements.saturating_add(1));
-            if let Some(a) = m.aero.filter(|a| a.enabled) {
+            if let Some(a) = m.aero.as_ref().filter(|a| a.enabled) {
                 size.inflow_states = size
                     .inflow_states
                     .saturating_add(m.elements.saturating_mul(a.inflow_states));
@@ -481,7 +481,7 @@ impl Deck {
         let Some((name, _)) = self
             .members
             .iter()
-            .find(|(_, m)| m.aero.is_some_and(|a| a.enabled))
+            .find(|(_, m)| m.aero.as_ref().is_some_and(|a| a.enabled))
         else {
             return Ok(None);
         };

@@ -29,12 +29,12 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::de::child;
 use super::schema::{
-    ControlInput, ControlKindInput, Deck, LumpedInertia, MemberInput, SectionInput, SmearSetting,
-    SuctionUpwashSetting, SupportKind,
+    AeroSettings, ControlInput, ControlKindInput, Deck, LumpedInertia, MemberInput, SectionInput,
+    SmearSetting, SuctionUpwashSetting, SupportKind,
 };
 use super::validate::limits::{
     GYRATION_RANGE, MAX_CURVATURE, MAX_ELEMENTS_PER_MEMBER, MAX_FLAP_COEFFICIENT, MAX_LENGTH,
-    MAX_LOAD, MAX_LUMPED_INERTIA, MAX_LUMPED_MASS, MIN_AIRSPEED,
+    MAX_LIFT_SLOPE, MAX_LOAD, MAX_LUMPED_INERTIA, MAX_LUMPED_MASS, MIN_AIRSPEED,
 };
 use super::validate::{bounded, bounded3, direction, finite3, positive};
 use super::{sections, validate, FieldError};
@@ -176,7 +176,7 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
     if let Some((name, _)) = deck
         .members
         .iter()
-        .find(|(_, m)| m.aero.is_some_and(|a| a.enabled))
+        .find(|(_, m)| m.aero.as_ref().is_some_and(|a| a.enabled))
     {
         if air_density <= 0.0 {
             return Err(FieldError::new(
@@ -426,6 +426,7 @@ impl Mesh {
         }
         let airfoil = member
             .aero
+            .as_ref()
             .filter(|a| a.enabled)
             .map(|a| crate::model::Airfoil {
                 chord: a.chord,
@@ -521,6 +522,14 @@ impl Mesh {
                 member: member_index,
                 aero: airfoil.clone(),
             });
+        }
+        if let Some(a) = member.aero.as_ref().filter(|a| a.enabled) {
+            spanwise_airfoils(
+                &child(&prefix, "aero"),
+                a,
+                &mut self.elements[first_element..],
+                member_length,
+            )?;
         }
         self.members.push(Member {
             name: name.to_owned(),
@@ -840,6 +849,182 @@ impl Mesh {
             kind,
         })
     }
+}
+
+/// The mean over [a, b] of the piecewise-linear function through (s, v), constant beyond its
+/// ends.
+fn mean_over(s: &[f64], v: &[f64], a: f64, b: f64) -> f64 {
+    let at = |x: f64| -> f64 {
+        if x <= s[0] {
+            return v[0];
+        }
+        for i in 1..s.len() {
+            if x <= s[i] {
+                let t = (x - s[i - 1]) / (s[i] - s[i - 1]);
+                return v[i - 1] + t * (v[i] - v[i - 1]);
+            }
+        }
+        v[v.len() - 1]
+    };
+    // Exact for a piecewise-linear function: trapezoids between the breakpoints inside [a, b].
+    let mut xs = vec![a];
+    xs.extend(s.iter().copied().filter(|&x| x > a && x < b));
+    xs.push(b);
+    let integral: f64 = xs
+        .windows(2)
+        .map(|w| 0.5 * (at(w[0]) + at(w[1])) * (w[1] - w[0]))
+        .sum();
+    integral / (b - a)
+}
+
+/// The Prandtl-type tip-loss factor F = (2/π) arccos(exp(-π d/ℓ)) at a distance d from the
+/// tip, decay length ℓ (docs/deck.md, `[members.NAME.aero.tip_loss]`): 0 at the tip, 1 - 0.6 %
+/// one decay length inboard.
+pub fn tip_loss_factor(d: f64, decay_length: f64) -> f64 {
+    2.0 / std::f64::consts::PI
+        * (-std::f64::consts::PI * d.max(0.0) / decay_length)
+            .exp()
+            .acos()
+}
+
+/// Apply `[members.NAME.aero.spanwise]` and `[members.NAME.aero.tip_loss]` to the elements of
+/// a member (in order along it, of total length `length`): each element's lift slope is the
+/// average of the table over the element, times the tip-loss factor at its midpoint; with
+/// `cm_alpha`, its aerodynamic centre is 0.25 - (mean cm_alpha)/(mean lift slope). Every check
+/// names its field under `prefix` (`members.NAME.aero`).
+fn spanwise_airfoils(
+    prefix: &str,
+    a: &AeroSettings,
+    elements: &mut [Element],
+    length: f64,
+) -> Result<(), FieldError> {
+    let table = match &a.spanwise {
+        Some(t) => {
+            let field = |k: &str| format!("{prefix}.spanwise.{k}");
+            if t.s.len() < 2 {
+                return Err(FieldError::new(
+                    field("s"),
+                    format!("needs at least 2 stations (got {})", t.s.len()),
+                ));
+            }
+            for (key, v) in [
+                ("lift_slope", Some(&t.lift_slope)),
+                ("cm_alpha", t.cm_alpha.as_ref()),
+            ] {
+                if let Some(v) = v {
+                    if v.len() != t.s.len() {
+                        return Err(FieldError::new(
+                            field(key),
+                            format!(
+                                "needs one value per station of `s` ({}), got {}",
+                                t.s.len(),
+                                v.len()
+                            ),
+                        ));
+                    }
+                }
+            }
+            for (i, &x) in t.s.iter().enumerate() {
+                if !x.is_finite() || (i > 0 && x <= t.s[i - 1]) {
+                    return Err(FieldError::new(
+                        format!("{}[{i}]", field("s")),
+                        format!(
+                            "the stations must be finite and strictly increasing (got {x}); they \
+                             are arc lengths [m] from the member's first point"
+                        ),
+                    ));
+                }
+            }
+            let tol = 1e-6 * length;
+            if t.s[0] > tol || t.s[t.s.len() - 1] < length - tol {
+                return Err(FieldError::new(
+                    field("s"),
+                    format!(
+                        "the stations must cover the member, from 0 to its length {length} m (got \
+                         {} to {} m); they are arc lengths from its first point",
+                        t.s[0],
+                        t.s[t.s.len() - 1]
+                    ),
+                ));
+            }
+            for (i, &v) in t.lift_slope.iter().enumerate() {
+                if !(v.is_finite() && (0.0..=MAX_LIFT_SLOPE).contains(&v)) {
+                    return Err(FieldError::new(
+                        format!("{}[{i}]", field("lift_slope")),
+                        format!("must be between 0 and {MAX_LIFT_SLOPE} 1/rad (got {v})"),
+                    ));
+                }
+            }
+            if let Some(cm) = &t.cm_alpha {
+                for (i, &v) in cm.iter().enumerate() {
+                    if !(v.is_finite() && v.abs() <= MAX_LIFT_SLOPE) {
+                        return Err(FieldError::new(
+                            format!("{}[{i}]", field("cm_alpha")),
+                            format!("must be finite, at most {MAX_LIFT_SLOPE} 1/rad in magnitude (got {v})"),
+                        ));
+                    }
+                }
+            }
+            t.enabled.then_some(t)
+        }
+        None => None,
+    };
+    let tip_loss = match a.tip_loss {
+        Some(t) => {
+            let l = t.decay_length.unwrap_or(a.chord);
+            if !(l.is_finite() && l > 0.0 && l <= MAX_LENGTH) {
+                return Err(FieldError::new(
+                    format!("{prefix}.tip_loss.decay_length"),
+                    format!("must be a positive length up to {MAX_LENGTH} m (got {l})"),
+                ));
+            }
+            t.enabled.then_some(l)
+        }
+        None => None,
+    };
+    if table.is_none() && tip_loss.is_none() {
+        return Ok(());
+    }
+    let mut s0 = 0.0;
+    for (k, el) in elements.iter_mut().enumerate() {
+        let s1 = s0 + el.length;
+        let Some(af) = el.aero.as_mut() else {
+            s0 = s1;
+            continue;
+        };
+        if let Some(t) = table {
+            let cl = mean_over(&t.s, &t.lift_slope, s0, s1);
+            if cl <= 0.0 {
+                return Err(FieldError::new(
+                    format!("{prefix}.spanwise.lift_slope"),
+                    format!(
+                        "element {k} of the member (arc length {s0} to {s1} m) gets a mean lift \
+                         slope of {cl}: it must be positive where the member carries airloads"
+                    ),
+                ));
+            }
+            af.lift_slope = cl;
+            if let Some(cm) = &t.cm_alpha {
+                let ac = 0.25 - mean_over(&t.s, cm, s0, s1) / cl;
+                if !(0.0..=1.0).contains(&ac) {
+                    return Err(FieldError::new(
+                        format!("{prefix}.spanwise.cm_alpha"),
+                        format!(
+                            "element {k} of the member (arc length {s0} to {s1} m) gets an \
+                             aerodynamic centre 0.25 - cm_alpha/lift_slope = {ac} chords aft of \
+                             the leading edge, outside the chord"
+                        ),
+                    ));
+                }
+                af.aerodynamic_centre = ac;
+            }
+        }
+        if let Some(l) = tip_loss {
+            af.lift_slope *= tip_loss_factor(length - 0.5 * (s0 + s1), l);
+        }
+        s0 = s1;
+    }
+    Ok(())
 }
 
 /// Every element of a massless section (`massless = true`) must get a positive definite mass

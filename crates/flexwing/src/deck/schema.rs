@@ -400,7 +400,7 @@ pub enum InertiaAxis {
 }
 
 /// `[members.NAME.aero]`: airfoil data of a lifting member (Peters airloads).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a [members.NAME.aero] table")]
 pub struct AeroSettings {
     /// Whether the member carries airloads (default true). `false` keeps the table (its chord
@@ -439,6 +439,53 @@ pub struct AeroSettings {
     /// Garrick) or "three-quarter-chord" (f2 = Lc·αe).
     #[serde(default)]
     pub suction_upwash: SuctionUpwashSetting,
+    /// Lift slope and quarter-chord moment slope varying along the member (default none):
+    /// replaces `lift_slope` and `aerodynamic_centre` element by element.
+    #[serde(default)]
+    pub spanwise: Option<SpanwiseAeroInput>,
+    /// Tip-loss factor on the lift slope toward the member's last point (default none).
+    #[serde(default)]
+    pub tip_loss: Option<TipLossInput>,
+}
+
+/// `[members.NAME.aero.spanwise]`: coefficients tabulated against the arc length from the
+/// member's first point, linear between stations; each element gets the average over its
+/// length (docs/deck.md).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a [members.NAME.aero.spanwise] table"
+)]
+pub struct SpanwiseAeroInput {
+    /// Whether the table is used (default true); `false` keeps it checked but unused.
+    #[serde(default = "default_true")]
+    pub enabled: bool,
+    /// Stations [m]: arc length from the member's first point, strictly increasing, covering
+    /// the member.
+    pub s: Vec<f64>,
+    /// Lift-curve slope at each station [1/rad], zero or positive.
+    pub lift_slope: Vec<f64>,
+    /// Slope of the moment coefficient about the quarter chord, nose up, at each station
+    /// [1/rad] (default: none, the deck's `aerodynamic_centre` stays): an aerodynamic centre
+    /// 0.25 - cm_alpha / lift_slope per element.
+    #[serde(default)]
+    pub cm_alpha: Option<Vec<f64>>,
+}
+
+/// `[members.NAME.aero.tip_loss]`: the Prandtl-type factor F = (2/π) arccos(exp(-π d/ℓ)) on
+/// the lift slope, d the arc length from an element's midpoint to the member's last point.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a [members.NAME.aero.tip_loss] table"
+)]
+pub struct TipLossInput {
+    /// Whether the factor is applied (default true).
+    #[serde(default = "default_true")]
+    pub enabled: bool,
+    /// Decay length ℓ [m] (default: the chord).
+    #[serde(default)]
+    pub decay_length: Option<f64>,
 }
 
 /// Deck spelling of [`crate::model::SuctionUpwash`].
