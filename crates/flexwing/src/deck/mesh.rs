@@ -878,8 +878,8 @@ fn mean_over(s: &[f64], v: &[f64], a: f64, b: f64) -> f64 {
 }
 
 /// The Prandtl-type tip-loss factor F = (2/π) arccos(exp(-π d/ℓ)) at a distance d from the
-/// tip, decay length ℓ (docs/deck.md, `[members.NAME.aero.tip_loss]`): 0 at the tip, 1 - 0.6 %
-/// one decay length inboard.
+/// tip, decay length ℓ (docs/deck.md, `[members.NAME.aero.tip_loss]`): 0 at the tip, 0.97 one
+/// decay length inboard.
 pub fn tip_loss_factor(d: f64, decay_length: f64) -> f64 {
     2.0 / std::f64::consts::PI
         * (-std::f64::consts::PI * d.max(0.0) / decay_length)
