@@ -434,8 +434,10 @@ pub struct PitchArgs {
 pub struct ReproduceArgs {
     /// Run one study only: `wing` (Tables 2-3, Figs. 2-9, the cantilever wing), `dynamics`
     /// (limit cycles and a gust response of the wing, by time marching) or `aircraft` (Table 4,
-    /// Figs. 10-14, the complete aircraft). Default: all three.
-    #[arg(long, value_parser = ["wing", "dynamics", "aircraft"])]
+    /// Figs. 10-14, the complete aircraft). Default: all three. `pazy`: the Pazy wing of the
+    /// AePW3 working group against its experiments and UM/NAST (docs/pazy.md); run only when
+    /// asked for (about a minute).
+    #[arg(long, value_parser = ["wing", "dynamics", "aircraft", "pazy"])]
     pub study: Option<String>,
     /// Output folder (default: out/reproduce).
     #[arg(long, value_name = "DIR")]

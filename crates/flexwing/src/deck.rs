@@ -43,8 +43,8 @@ pub use sections::{SectionInertias, SectionStiffness, SectionSummary};
 pub use schema::{
     AeroSettings, ControlInput, ControlKindInput, Deck, DistributedLoadInput, FlightSettings,
     FrameInput, GravityInput, GustInput, InertiaAxis, LumpedInertia, LumpedMassInput, MemberInput,
-    OneraLawsInput, PointLoadInput, Rigidity, SectionInput, SolverSettings, StallSettings,
-    StructureSettings, SupportKind, TrimInput,
+    OneraLawsInput, PointLoadInput, Rigidity, SectionInput, SmearSetting, SolverSettings,
+    SpanwiseAeroInput, StallSettings, StructureSettings, SupportKind, TipLossInput, TrimInput,
 };
 
 /// The shipped deck of the Patil, Hodges & Cesnik (2001) HALE wing (`models/patil-wing.toml`).
@@ -52,6 +52,18 @@ pub const PATIL_WING: &str = include_str!("../../../models/patil-wing.toml");
 
 /// File name used in error messages for [`PATIL_WING`].
 pub const PATIL_WING_NAME: &str = "models/patil-wing.toml";
+
+/// The shipped Pazy wing deck with skin (`models/pazy-wing.toml`, docs/pazy.md).
+pub const PAZY_WING: &str = include_str!("../../../models/pazy-wing.toml");
+
+/// File name used in error messages for [`PAZY_WING`].
+pub const PAZY_WING_NAME: &str = "models/pazy-wing.toml";
+
+/// The shipped Pazy wing deck without skin (`models/pazy-wing-noskin.toml`, docs/pazy.md).
+pub const PAZY_WING_NOSKIN: &str = include_str!("../../../models/pazy-wing-noskin.toml");
+
+/// File name used in error messages for [`PAZY_WING_NOSKIN`].
+pub const PAZY_WING_NOSKIN_NAME: &str = "models/pazy-wing-noskin.toml";
 
 /// The shipped deck of the complete, free-flying Patil, Hodges & Cesnik (2001) HALE aircraft
 /// (`models/patil-aircraft.toml`): wing, tail boom, tails, payload, thrust, elevator and trim.

@@ -6,6 +6,7 @@ mod angle_of_attack;
 mod dynamics;
 mod html;
 mod linear;
+mod pazy;
 mod stall_loops;
 mod structure;
 mod tip_load;
@@ -159,6 +160,10 @@ pub fn run(args: &ReproduceArgs) -> Result<()> {
             stall_loops::loops(&dir, &mut report)?,
         );
         marks.record(&report);
+    }
+    if args.study.as_deref() == Some("pazy") {
+        report = String::from("# flexwing: the Pazy wing (AePW3)\n\n");
+        out.insert("pazy".into(), pazy::run(&dir, &mut report, &mut marks)?);
     }
     if plane {
         out.insert("table4".into(), aircraft::table4(&dir, &mut report)?);
