@@ -5,6 +5,8 @@
 //! `stiffness4`, `massless`, `smear`, `aero.spanwise`, `aero.tip_loss`). docs/pazy.md explains
 //! the mapping and the choices.
 
+mod common;
+
 use std::path::Path;
 
 use flexwing::deck::{self, Deck, DeckError};
@@ -152,10 +154,9 @@ fn strain_energy_of_the_section_is_the_four_by_four_energy_of_the_data() {
 /// (0.0435 m): the sign and size the mapping must give.
 #[test]
 fn tension_centre_is_aft_of_the_reference_axis_as_the_plate_of_the_gfem() {
-    let model = load("pazy-wing.toml", &[]).to_model().unwrap();
-    for (e, el) in model.elements.iter().enumerate() {
-        let k = solver_stiffness(&load("pazy-wing.toml", &[]), e);
-        let _ = el;
+    let deck = load("pazy-wing.toml", &[]);
+    for e in 0..15 {
+        let k = solver_stiffness(&deck, e);
         let x2_tc = -k[(0, 3)] / k[(0, 0)];
         assert!(
             (-0.0065..-0.0050).contains(&x2_tc),
@@ -349,6 +350,39 @@ fn hump_flutter_onset_against_the_experiment_and_um_nast() {
         assert!(onset.speed < previous, "the onset must fall with the angle");
         previous = onset.speed;
     }
+}
+
+/// The assembled analytic Jacobians of the Pazy model as flown (massless sections with shared
+/// lumped masses, the spanwise coefficients and the tip loss, gravity, airloads at 40 m/s and
+/// 5°) equal complex-step Jacobians at a random state (theory.md §3.7), to round-off.
+#[test]
+fn jacobians_of_the_pazy_model_match_complex_step() {
+    let deck = load(
+        "pazy-wing.toml",
+        &[
+            "wing.aero.spanwise.enabled=true",
+            "wing.aero.tip_loss.enabled=true",
+            "gravity.enabled=true",
+            "flight.speed=40",
+            "flight.root_aoa_deg=5",
+        ],
+    );
+    let model = deck.to_model().unwrap();
+    let sys = flexwing::system::System::with_options(&model, &deck.system_options(true)).unwrap();
+    assert!(sys.n_inflow() > 0);
+    let n = sys.len();
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut uniform = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let x: Vec<f64> = (0..n).map(|_| 0.1 * uniform()).collect();
+    let xd: Vec<f64> = (0..n).map(|_| uniform()).collect();
+    let inputs = sys.operating_point().at_load(0.7);
+    let (rel_a, rel_b) = common::jacobian_errors(&sys, &inputs, &x, &xd);
+    assert!(rel_a < 1e-12 && rel_b < 1e-12, "{rel_a:e} {rel_b:e}");
 }
 
 // ---------------------------------------------------------------------------------------------

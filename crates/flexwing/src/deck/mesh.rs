@@ -858,10 +858,10 @@ fn mean_over(s: &[f64], v: &[f64], a: f64, b: f64) -> f64 {
         if x <= s[0] {
             return v[0];
         }
-        for i in 1..s.len() {
-            if x <= s[i] {
-                let t = (x - s[i - 1]) / (s[i] - s[i - 1]);
-                return v[i - 1] + t * (v[i] - v[i - 1]);
+        for (sw, vw) in s.windows(2).zip(v.windows(2)) {
+            if x <= sw[1] {
+                let t = (x - sw[0]) / (sw[1] - sw[0]);
+                return vw[0] + t * (vw[1] - vw[0]);
             }
         }
         v[v.len() - 1]
