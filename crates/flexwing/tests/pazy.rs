@@ -500,7 +500,7 @@ fn stiffness4_errors_name_the_field() {
         "symmetric",
     );
     expect_error(
-        &replaced("[100, 0, 0, 400]", "[100, 0, 0, 0.001]").replacen("0, 100]", "0, 100]", 1),
+        &replaced("[100, 0, 0, 400]", "[100, 0, 0, 0.001]"),
         "members.wing.segment_sections[0].stiffness4",
         "not positive definite",
     );
