@@ -1,7 +1,8 @@
 //! `reproduce --study pazy`: the Pazy wing of the AePW3 working group (models/pazy-wing.toml,
 //! docs/pazy.md) beside the data of the public repository UM-A2SRL/AePW3-LDWG (commit 396710a,
-//! re-tabulated in shared/data/pazy/; "AP" below): modes, static tip-mass sweeps, undeformed
-//! flutter and the hump-flutter onset and offset against the root angle of attack.
+//! re-tabulated in shared/data/pazy/; "AP" below): modes, static tip-mass sweeps, static
+//! aeroelastic sweeps, undeformed flutter and the hump-flutter onset and offset against the
+//! root angle of attack.
 
 use super::*;
 
@@ -139,11 +140,16 @@ pub(super) fn run(dir: &Path, report: &mut String, marks: &mut Marks) -> Result<
     marks.record(report);
     let tip = tip_mass(dir, report)?;
     marks.record(report);
+    let static_aero = static_aero(dir, report)?;
+    marks.record(report);
     let undeformed = undeformed_flutter(dir, report)?;
     marks.record(report);
     let hump = hump(dir, report)?;
     marks.record(report);
-    Ok(json!({"modes": modes, "tip_mass": tip, "undeformed_flutter": undeformed, "hump": hump}))
+    Ok(
+        json!({"modes": modes, "tip_mass": tip, "static_aero": static_aero,
+              "undeformed_flutter": undeformed, "hump": hump}),
+    )
 }
 
 fn modes_table(dir: &Path, report: &mut String) -> Result<serde_json::Value> {
@@ -514,4 +520,129 @@ fn hump(dir: &Path, report: &mut String) -> Result<serde_json::Value> {
     );
     plot::draw_png_svg(dir, "pazy_hump", &chart)?;
     Ok(json!(out))
+}
+
+/// Static aeroelastic sweeps (skin1, no gravity, JFS-2023 spanwise coefficients) at root angles
+/// of attack of 5 and 7 degrees (AP, pazy_static_aeroelastic_sweep.csv): the experiment (skin1)
+/// and UM/NAST strip theory with tip loss (JA-2023) as (speed [m/s], tip uz [% semispan], tip
+/// twist [deg]).
+const STATIC_AERO_EXPERIMENT_5: [(f64, f64, f64); 6] = [
+    (20.0, 4.331544178, 0.1371640167),
+    (25.0, 6.156135782, 0.4198536003),
+    (30.0, 9.192982417, 0.686033384),
+    (35.0, 12.21313005, 0.9962237125),
+    (40.0, 16.14906093, 1.172431948),
+    (45.0, 21.89812495, 1.811937836),
+];
+const STATIC_AERO_UM_NAST_5: [(f64, f64, f64); 6] = [
+    (20.0, 4.22695051, 0.2674809959),
+    (25.0, 6.770222265, 0.4309546936),
+    (30.0, 10.00571158, 0.6423907887),
+    (35.0, 13.97949677, 0.9080898135),
+    (40.0, 18.7154787, 1.234560066),
+    (45.0, 24.18886034, 1.627016909),
+];
+const STATIC_AERO_EXPERIMENT_7: [(f64, f64, f64); 3] = [
+    (20.0, 6.800720804, 0.4445281105),
+    (30.0, 14.41030038, 0.9547186345),
+    (35.0, 18.63816476, 1.355184754),
+];
+const STATIC_AERO_UM_NAST_7: [(f64, f64, f64); 3] = [
+    (20.0, 5.930373798, 0.3789545551),
+    (30.0, 13.74489187, 0.9064409522),
+    (35.0, 18.93617894, 1.27725199),
+];
+
+fn static_aero(dir: &Path, report: &mut String) -> Result<serde_json::Value> {
+    let mut rows = Vec::new();
+    let mut out = serde_json::Map::new();
+    let mut charts = Vec::new();
+    for (alpha, experiment, um_nast) in [
+        (
+            5.0,
+            &STATIC_AERO_EXPERIMENT_5[..],
+            &STATIC_AERO_UM_NAST_5[..],
+        ),
+        (
+            7.0,
+            &STATIC_AERO_EXPERIMENT_7[..],
+            &STATIC_AERO_UM_NAST_7[..],
+        ),
+    ] {
+        let mut points = Vec::new();
+        for &(u, exp_uz, exp_tw) in experiment {
+            let mut d = with_spanwise(pazy_deck(true)?);
+            d.set_root_aoa_deg(alpha);
+            d.set_flight_speed(u);
+            d.solver.load_steps = 10;
+            let loaded = jobs::load(d, true, false)?;
+            let run = jobs::static_analysis(&loaded)?;
+            let (uz, twist) = tip_of(&run)?;
+            let um = um_nast
+                .iter()
+                .find(|r| r.0 == u)
+                .copied()
+                .unwrap_or((u, f64::NAN, f64::NAN));
+            rows.push(vec![
+                format!("{alpha:.0}"),
+                format!("{u:.0}"),
+                format!("{uz:.2}"),
+                format!("{:.2}", um.1),
+                format!("{exp_uz:.2}"),
+                format!("{twist:.2}"),
+                format!("{:.2}", um.2),
+                format!("{exp_tw:.2}"),
+            ]);
+            points.push((u, uz, twist));
+        }
+        charts.push(
+            Chart::new(
+                format!("Pazy wing at {alpha:.0} deg: static tip deflection (no gravity)"),
+                "speed [m/s]",
+                "tip uz [% semispan]",
+            )
+            .with_series(Series::new(
+                "flexwing (JFS coefficients)",
+                points.iter().map(|p| (p.0, p.1)).collect(),
+                Style::LinePoints,
+            ))
+            .with_series(Series::new(
+                "UM/NAST strip + tip loss",
+                um_nast.iter().map(|r| (r.0, r.1)).collect(),
+                Style::Dashed,
+            ))
+            .with_series(Series::new(
+                "experiment",
+                experiment.iter().map(|r| (r.0, r.1)).collect(),
+                Style::Points,
+            )),
+        );
+        out.insert(format!("aoa{alpha:.0}"), json!(points));
+    }
+    let header = [
+        "root AoA [deg]",
+        "speed [m/s]",
+        "flexwing uz [% semispan]",
+        "UM/NAST uz",
+        "experiment uz",
+        "flexwing twist [deg]",
+        "UM/NAST twist",
+        "experiment twist",
+    ];
+    let _ = writeln!(
+        report,
+        "## Static aeroelastic deflection (skin1, no gravity, JFS-2023 spanwise coefficients)\n\n\
+         Tip deflection and elastic tip twist (nose up) against speed; UM/NAST is its strip theory \
+         with tip loss (JA-2023). Figure: pazy_static_aero.png.\n"
+    );
+    report.push_str(&table::markdown_table(&header, &rows));
+    report.push('\n');
+    table::write_csv_strings(&dir.join("pazy_static_aero.csv"), &header, &rows)?;
+    plot::draw_stacked_png_svg(
+        dir,
+        "pazy_static_aero",
+        "Pazy wing: static aeroelastic sweeps",
+        &charts,
+    )?;
+    Ok(serde_json::Value::Object(out))
 }
