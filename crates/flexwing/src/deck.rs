@@ -43,8 +43,8 @@ pub use sections::{SectionInertias, SectionStiffness, SectionSummary};
 pub use schema::{
     AeroSettings, ControlInput, ControlKindInput, Deck, DistributedLoadInput, FlightSettings,
     FrameInput, GravityInput, GustInput, InertiaAxis, LumpedInertia, LumpedMassInput, MemberInput,
-    OneraLawsInput, PointLoadInput, Rigidity, SectionInput, SolverSettings, StallSettings,
-    StructureSettings, SupportKind, TrimInput,
+    OneraLawsInput, PointLoadInput, Rigidity, SectionInput, SmearSetting, SolverSettings,
+    SpanwiseAeroInput, StallSettings, StructureSettings, SupportKind, TipLossInput, TrimInput,
 };
 
 /// The shipped deck of the Patil, Hodges & Cesnik (2001) HALE wing (`models/patil-wing.toml`).
@@ -52,6 +52,18 @@ pub const PATIL_WING: &str = include_str!("../../../models/patil-wing.toml");
 
 /// File name used in error messages for [`PATIL_WING`].
 pub const PATIL_WING_NAME: &str = "models/patil-wing.toml";
+
+/// The shipped Pazy wing deck with skin (`models/pazy-wing.toml`, docs/pazy.md).
+pub const PAZY_WING: &str = include_str!("../../../models/pazy-wing.toml");
+
+/// File name used in error messages for [`PAZY_WING`].
+pub const PAZY_WING_NAME: &str = "models/pazy-wing.toml";
+
+/// The shipped Pazy wing deck without skin (`models/pazy-wing-noskin.toml`, docs/pazy.md).
+pub const PAZY_WING_NOSKIN: &str = include_str!("../../../models/pazy-wing-noskin.toml");
+
+/// File name used in error messages for [`PAZY_WING_NOSKIN`].
+pub const PAZY_WING_NOSKIN_NAME: &str = "models/pazy-wing-noskin.toml";
 
 /// The shipped deck of the complete, free-flying Patil, Hodges & Cesnik (2001) HALE aircraft
 /// (`models/patil-aircraft.toml`): wing, tail boom, tails, payload, thrust, elevator and trim.
@@ -355,17 +367,25 @@ impl Deck {
     /// the mass centre and the reference axis, stiffness), in member-name order, after the
     /// conversions of `cg_chord` and `inertia_about`.
     pub fn section_summaries(&self) -> Result<Vec<SectionSummary>, DeckError> {
-        self.members
-            .iter()
-            .map(|(name, member)| {
-                let prefix = format!("members.{name}.section");
-                let inertia = sections::inertia(&prefix, &member.section, member.aero.as_ref())?;
-                let section = sections::build(&prefix, &member.section, &inertia)?;
-                let section = sections::scaled(section, self.structure.stiffness_factor)?;
-                Ok(sections::summary(name, &member.section, &inertia, &section))
-            })
-            .collect::<Result<_, FieldError>>()
-            .map_err(|e| e.in_file(&self.file_name))
+        let mut out = Vec::new();
+        for (name, member) in &self.members {
+            let given = mesh::member_sections(&format!("members.{name}"), member)
+                .map_err(|e| e.in_file(&self.file_name))?;
+            let segmented = member.segment_sections.is_some();
+            for (i, (prefix, input)) in given.into_iter().enumerate() {
+                let summary = (|| {
+                    let inertia = sections::inertia(&prefix, input, member.aero.as_ref())?;
+                    let section = sections::build(&prefix, input, &inertia)?;
+                    let section = sections::scaled(section, self.structure.stiffness_factor)?;
+                    let mut summary = sections::summary(name, input, &inertia, &section);
+                    summary.segment = segmented.then_some(i);
+                    Ok::<_, FieldError>(summary)
+                })()
+                .map_err(|e| e.in_file(&self.file_name))?;
+                out.push(summary);
+            }
+        }
+        Ok(out)
     }
 
     /// File name the deck was parsed under (used in error messages).
@@ -457,7 +477,7 @@ impl Deck {
         for m in self.members.values() {
             size.elements = size.elements.saturating_add(m.elements);
             size.nodes = size.nodes.saturating_add(m.elements.saturating_add(1));
-            if let Some(a) = m.aero.filter(|a| a.enabled) {
+            if let Some(a) = m.aero.as_ref().filter(|a| a.enabled) {
                 size.inflow_states = size
                     .inflow_states
                     .saturating_add(m.elements.saturating_mul(a.inflow_states));
@@ -473,7 +493,7 @@ impl Deck {
         let Some((name, _)) = self
             .members
             .iter()
-            .find(|(_, m)| m.aero.is_some_and(|a| a.enabled))
+            .find(|(_, m)| m.aero.as_ref().is_some_and(|a| a.enabled))
         else {
             return Ok(None);
         };

@@ -29,12 +29,12 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::de::child;
 use super::schema::{
-    ControlInput, ControlKindInput, Deck, LumpedInertia, MemberInput, SuctionUpwashSetting,
-    SupportKind,
+    AeroSettings, ControlInput, ControlKindInput, Deck, LumpedInertia, MemberInput, SectionInput,
+    SmearSetting, SuctionUpwashSetting, SupportKind,
 };
 use super::validate::limits::{
     GYRATION_RANGE, MAX_CURVATURE, MAX_ELEMENTS_PER_MEMBER, MAX_FLAP_COEFFICIENT, MAX_LENGTH,
-    MAX_LOAD, MAX_LUMPED_INERTIA, MAX_LUMPED_MASS, MIN_AIRSPEED,
+    MAX_LIFT_SLOPE, MAX_LOAD, MAX_LUMPED_INERTIA, MAX_LUMPED_MASS, MIN_AIRSPEED,
 };
 use super::validate::{bounded, bounded3, direction, finite3, positive};
 use super::{sections, validate, FieldError};
@@ -127,6 +127,7 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
             mass: body.mass,
             offset: Vector3::from(body.offset),
             inertia,
+            shared: body.smear == SmearSetting::Shared,
         });
     }
 
@@ -175,7 +176,7 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
     if let Some((name, _)) = deck
         .members
         .iter()
-        .find(|(_, m)| m.aero.is_some_and(|a| a.enabled))
+        .find(|(_, m)| m.aero.as_ref().is_some_and(|a| a.enabled))
     {
         if air_density <= 0.0 {
             return Err(FieldError::new(
@@ -199,6 +200,7 @@ pub(crate) fn build(deck: &Deck) -> Result<Model, FieldError> {
         controls,
         trim,
     };
+    check_massless_elements(deck, &model)?;
     if let Some(flight) = &deck.flight {
         let angle = flight.root_aoa_deg.to_radians();
         model.pitch_about_a1(angle);
@@ -356,6 +358,8 @@ struct Geometry<'d> {
     nodes: Vec<(Vector3<f64>, Option<&'d str>)>,
     /// Frame C^ab and length of each element.
     elements: Vec<(Matrix3<f64>, f64)>,
+    /// Segment of the polyline (index into the member's points) each element lies on.
+    segments: Vec<usize>,
 }
 
 /// A key point of a member's polyline: name and coordinates.
@@ -412,11 +416,17 @@ impl Mesh {
         direction(&field("b2"), &member.b2)?;
         finite3(&field("curvature"), &member.curvature)?;
         bounded3(&field("curvature"), &member.curvature, MAX_CURVATURE, "1/m")?;
-        let inertia = sections::inertia(&field("section"), &member.section, member.aero.as_ref())?;
-        let section = sections::build(&field("section"), &member.section, &inertia)?;
-        let section = sections::scaled(section, deck.structure.stiffness_factor)?;
+        let given = member_sections(&prefix, member)?;
+        let mut built = Vec::with_capacity(given.len());
+        for (section_field, input) in &given {
+            let inertia = sections::inertia(section_field, input, member.aero.as_ref())?;
+            let section = sections::build(section_field, input, &inertia)?;
+            let section = sections::scaled(section, deck.structure.stiffness_factor)?;
+            built.push((inertia, section));
+        }
         let airfoil = member
             .aero
+            .as_ref()
             .filter(|a| a.enabled)
             .map(|a| crate::model::Airfoil {
                 chord: a.chord,
@@ -471,7 +481,11 @@ impl Mesh {
         };
 
         let member_length: f64 = geometry.elements.iter().map(|(_, l)| l).sum();
-        section_plausible(&field("section"), member, &inertia, member_length)?;
+        for ((section_field, input), (inertia, _)) in given.iter().zip(&built) {
+            if !input.massless {
+                section_plausible(section_field, member, input, inertia, member_length)?;
+            }
+        }
 
         let member_index = self.members.len();
         let first_element = self.elements.len();
@@ -490,9 +504,15 @@ impl Mesh {
             };
             node_ids.push(id);
         }
-        for (e, (c_ab, length)) in geometry.elements.into_iter().enumerate() {
+        for (e, ((c_ab, length), segment)) in geometry
+            .elements
+            .into_iter()
+            .zip(geometry.segments)
+            .enumerate()
+        {
             let nodes = [node_ids[e], node_ids[e + 1]];
             let midpoint = 0.5 * (self.nodes[nodes[0]].position + self.nodes[nodes[1]].position);
+            let section = &built[segment.min(built.len() - 1)].1;
             self.elements.push(Element {
                 nodes,
                 length,
@@ -502,6 +522,14 @@ impl Mesh {
                 member: member_index,
                 aero: airfoil.clone(),
             });
+        }
+        if let Some(a) = member.aero.as_ref().filter(|a| a.enabled) {
+            spanwise_airfoils(
+                &child(&prefix, "aero"),
+                a,
+                &mut self.elements[first_element..],
+                member_length,
+            )?;
         }
         self.members.push(Member {
             name: name.to_owned(),
@@ -823,6 +851,287 @@ impl Mesh {
     }
 }
 
+/// The mean over [a, b] of the piecewise-linear function through (s, v), constant beyond its
+/// ends.
+fn mean_over(s: &[f64], v: &[f64], a: f64, b: f64) -> f64 {
+    let at = |x: f64| -> f64 {
+        if x <= s[0] {
+            return v[0];
+        }
+        for (sw, vw) in s.windows(2).zip(v.windows(2)) {
+            if x <= sw[1] {
+                let t = (x - sw[0]) / (sw[1] - sw[0]);
+                return vw[0] + t * (vw[1] - vw[0]);
+            }
+        }
+        v[v.len() - 1]
+    };
+    // Exact for a piecewise-linear function: trapezoids between the breakpoints inside [a, b].
+    let mut xs = vec![a];
+    xs.extend(s.iter().copied().filter(|&x| x > a && x < b));
+    xs.push(b);
+    let integral: f64 = xs
+        .windows(2)
+        .map(|w| 0.5 * (at(w[0]) + at(w[1])) * (w[1] - w[0]))
+        .sum();
+    integral / (b - a)
+}
+
+/// The Prandtl-type tip-loss factor F = (2/π) arccos(exp(-π d/ℓ)) at a distance d from the
+/// tip, decay length ℓ (docs/deck.md, `[members.NAME.aero.tip_loss]`): 0 at the tip, 0.97 one
+/// decay length inboard.
+pub fn tip_loss_factor(d: f64, decay_length: f64) -> f64 {
+    2.0 / std::f64::consts::PI
+        * (-std::f64::consts::PI * d.max(0.0) / decay_length)
+            .exp()
+            .acos()
+}
+
+/// Apply `[members.NAME.aero.spanwise]` and `[members.NAME.aero.tip_loss]` to the elements of
+/// a member (in order along it, of total length `length`): each element's lift slope is the
+/// average of the table over the element, times the tip-loss factor at its midpoint; with
+/// `cm_alpha`, its aerodynamic centre is 0.25 - (mean cm_alpha)/(mean lift slope). Every check
+/// names its field under `prefix` (`members.NAME.aero`).
+fn spanwise_airfoils(
+    prefix: &str,
+    a: &AeroSettings,
+    elements: &mut [Element],
+    length: f64,
+) -> Result<(), FieldError> {
+    let table = match &a.spanwise {
+        Some(t) => {
+            let field = |k: &str| format!("{prefix}.spanwise.{k}");
+            if t.s.len() < 2 {
+                return Err(FieldError::new(
+                    field("s"),
+                    format!("needs at least 2 stations (got {})", t.s.len()),
+                ));
+            }
+            for (key, v) in [
+                ("lift_slope", Some(&t.lift_slope)),
+                ("cm_alpha", t.cm_alpha.as_ref()),
+            ] {
+                if let Some(v) = v {
+                    if v.len() != t.s.len() {
+                        return Err(FieldError::new(
+                            field(key),
+                            format!(
+                                "needs one value per station of `s` ({}), got {}",
+                                t.s.len(),
+                                v.len()
+                            ),
+                        ));
+                    }
+                }
+            }
+            for (i, &x) in t.s.iter().enumerate() {
+                if !x.is_finite() || (i > 0 && x <= t.s[i - 1]) {
+                    return Err(FieldError::new(
+                        format!("{}[{i}]", field("s")),
+                        format!(
+                            "the stations must be finite and strictly increasing (got {x}); they \
+                             are arc lengths [m] from the member's first point"
+                        ),
+                    ));
+                }
+            }
+            let tol = 1e-6 * length;
+            if t.s[0] > tol || t.s[t.s.len() - 1] < length - tol {
+                return Err(FieldError::new(
+                    field("s"),
+                    format!(
+                        "the stations must cover the member, from 0 to its length {length} m (got \
+                         {} to {} m); they are arc lengths from its first point",
+                        t.s[0],
+                        t.s[t.s.len() - 1]
+                    ),
+                ));
+            }
+            for (i, &v) in t.lift_slope.iter().enumerate() {
+                if !(v.is_finite() && (0.0..=MAX_LIFT_SLOPE).contains(&v)) {
+                    return Err(FieldError::new(
+                        format!("{}[{i}]", field("lift_slope")),
+                        format!("must be between 0 and {MAX_LIFT_SLOPE} 1/rad (got {v})"),
+                    ));
+                }
+            }
+            if let Some(cm) = &t.cm_alpha {
+                for (i, &v) in cm.iter().enumerate() {
+                    if !(v.is_finite() && v.abs() <= MAX_LIFT_SLOPE) {
+                        return Err(FieldError::new(
+                            format!("{}[{i}]", field("cm_alpha")),
+                            format!("must be finite, at most {MAX_LIFT_SLOPE} 1/rad in magnitude (got {v})"),
+                        ));
+                    }
+                }
+            }
+            t.enabled.then_some(t)
+        }
+        None => None,
+    };
+    let tip_loss = match a.tip_loss {
+        Some(t) => {
+            let l = t.decay_length.unwrap_or(a.chord);
+            if !(l.is_finite() && l > 0.0 && l <= MAX_LENGTH) {
+                return Err(FieldError::new(
+                    format!("{prefix}.tip_loss.decay_length"),
+                    format!("must be a positive length up to {MAX_LENGTH} m (got {l})"),
+                ));
+            }
+            t.enabled.then_some(l)
+        }
+        None => None,
+    };
+    if table.is_none() && tip_loss.is_none() {
+        return Ok(());
+    }
+    let mut s0 = 0.0;
+    for (k, el) in elements.iter_mut().enumerate() {
+        let s1 = s0 + el.length;
+        let Some(af) = el.aero.as_mut() else {
+            s0 = s1;
+            continue;
+        };
+        if let Some(t) = table {
+            let cl = mean_over(&t.s, &t.lift_slope, s0, s1);
+            if cl <= 0.0 {
+                return Err(FieldError::new(
+                    format!("{prefix}.spanwise.lift_slope"),
+                    format!(
+                        "element {k} of the member (arc length {s0} to {s1} m) gets a mean lift \
+                         slope of {cl}: it must be positive where the member carries airloads"
+                    ),
+                ));
+            }
+            af.lift_slope = cl;
+            if let Some(cm) = &t.cm_alpha {
+                let ac = 0.25 - mean_over(&t.s, cm, s0, s1) / cl;
+                if !(0.0..=1.0).contains(&ac) {
+                    return Err(FieldError::new(
+                        format!("{prefix}.spanwise.cm_alpha"),
+                        format!(
+                            "element {k} of the member (arc length {s0} to {s1} m) gets an \
+                             aerodynamic centre 0.25 - cm_alpha/lift_slope = {ac} chords aft of \
+                             the leading edge, outside the chord"
+                        ),
+                    ));
+                }
+                af.aerodynamic_centre = ac;
+            }
+        }
+        if let Some(l) = tip_loss {
+            af.lift_slope *= tip_loss_factor(length - 0.5 * (s0 + s1), l);
+        }
+        s0 = s1;
+    }
+    Ok(())
+}
+
+/// Every element of a massless section (`massless = true`) must get a positive definite mass
+/// matrix from the lumped masses smeared into it ([`Model::element_masses`]: each lumped mass
+/// goes to the element that starts at its point, the last point's to the element that ends
+/// there). The error names the section's `massless` field, the element and its points.
+fn check_massless_elements(deck: &Deck, model: &Model) -> Result<(), FieldError> {
+    let masses = model.element_masses();
+    for member in &model.members {
+        let Some(input) = deck.members.get(&member.name) else {
+            continue;
+        };
+        let prefix = child("members", &member.name);
+        let given = member_sections(&prefix, input)?;
+        let mut segment = 0;
+        for e in member.elements.clone() {
+            let el = &model.elements[e];
+            let (field, section) = &given[segment.min(given.len() - 1)];
+            if el.nodes[1] < model.nodes.len() && model.nodes[el.nodes[1]].name.is_some() {
+                segment += 1;
+            }
+            if !section.massless {
+                continue;
+            }
+            let m = masses[e];
+            let scale = m.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            let eig = m.symmetric_eigenvalues();
+            let smallest = eig.iter().fold(f64::INFINITY, |a, &x| a.min(x));
+            if scale > 0.0 && smallest > 1e-12 * scale && m.cholesky().is_some() {
+                continue;
+            }
+            let point = |n: usize| {
+                model.nodes[n].name.clone().map_or_else(
+                    || format!("an interior node at {}", fmt_vec(&model.nodes[n].position)),
+                    |p| format!("`{p}`"),
+                )
+            };
+            let local = e - member.elements.start;
+            let got = if scale == 0.0 {
+                "no lumped mass".to_owned()
+            } else {
+                format!(
+                    "lumped masses whose mass matrix is not positive definite (smallest \
+                     eigenvalue {smallest:e}: a point mass without a full inertia tensor has no \
+                     inertia about the axes through it)"
+                )
+            };
+            return Err(FieldError::new(
+                child(field, "massless"),
+                format!(
+                    "element {local} of member {} (from {} to {}) has a massless section and gets \
+                     {got}; its mass comes only from the [[lumped_masses]] smeared into it, each \
+                     into the element that starts at its point (the last point's into the \
+                     element that ends there): add a lumped mass with a positive definite \
+                     inertia at {}, and use one element per segment of a massless section",
+                    member.name,
+                    point(el.nodes[0]),
+                    point(el.nodes[1]),
+                    point(el.nodes[0]),
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The sections of a member with their field paths: its one `section`, or one of
+/// `segment_sections` per segment of its polyline (`points.len() - 1`). Exactly one of the two
+/// must be given.
+pub(crate) fn member_sections<'m>(
+    prefix: &str,
+    member: &'m MemberInput,
+) -> Result<Vec<(String, &'m SectionInput)>, FieldError> {
+    match (&member.section, &member.segment_sections) {
+        (Some(_), Some(_)) => Err(FieldError::new(
+            child(prefix, "segment_sections"),
+            "give either `section` (one for the whole member) or `segment_sections` (one per \
+             segment of `points`), not both",
+        )),
+        (None, None) => Err(FieldError::new(
+            child(prefix, "section"),
+            "required field is missing (or give `segment_sections`, one section per segment of \
+             `points`)",
+        )),
+        (Some(s), None) => Ok(vec![(child(prefix, "section"), s)]),
+        (None, Some(list)) => {
+            let segments = member.points.len().saturating_sub(1);
+            if list.len() != segments {
+                return Err(FieldError::new(
+                    child(prefix, "segment_sections"),
+                    format!(
+                        "needs one section per segment of `points`: {} points make {segments} \
+                         segments, but {} sections are given",
+                        member.points.len(),
+                        list.len()
+                    ),
+                ));
+            }
+            Ok(list
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (format!("{prefix}.segment_sections[{i}]"), s))
+                .collect())
+        }
+    }
+}
+
 /// Geometry of a straight (possibly twisted) member along its polyline.
 fn straight<'d>(
     prefix: &str,
@@ -869,6 +1178,7 @@ fn straight<'d>(
     let mut geometry = Geometry {
         nodes: vec![(keys[0].position, Some(keys[0].name))],
         elements: Vec::with_capacity(member.elements),
+        segments: Vec::with_capacity(member.elements),
     };
     let mut s_start = 0.0;
     for (i, pair) in keys.windows(2).enumerate() {
@@ -893,6 +1203,7 @@ fn straight<'d>(
         for j in 0..n {
             let s_mid = s_start + (j as f64 + 0.5) * dl;
             geometry.elements.push((c0 * frame_rotation(k, s_mid), dl));
+            geometry.segments.push(i);
             if j + 1 == n {
                 geometry.nodes.push((b.position, Some(b.name)));
             } else {
@@ -992,6 +1303,7 @@ fn curved<'d>(
     let mut geometry = Geometry {
         nodes: Vec::with_capacity(n + 1),
         elements: Vec::with_capacity(n),
+        segments: vec![0; n],
     };
     geometry.nodes.push((start.position, Some(start.name)));
     for j in 0..n {
@@ -1170,6 +1482,7 @@ fn lumped_inertia(
 fn section_plausible(
     prefix: &str,
     member: &MemberInput,
+    input: &SectionInput,
     s: &crate::section::Inertia,
     length: f64,
 ) -> Result<(), FieldError> {
@@ -1200,7 +1513,7 @@ fn section_plausible(
         Some(a) => (a.chord, format!("the chord {} m", a.chord)),
         None => (length, format!("the member length {length:.6} m")),
     };
-    let cg_key = if member.section.cg_chord.is_some() {
+    let cg_key = if input.cg_chord.is_some() {
         "cg_chord"
     } else {
         "cg"
