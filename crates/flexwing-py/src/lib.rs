@@ -643,6 +643,12 @@ fn builtin_decks() -> Vec<(&'static str, &'static str, &'static str)> {
             deck::PATIL_AIRCRAFT,
             deck::PATIL_AIRCRAFT_NAME,
         ),
+        ("pazy_wing", deck::PAZY_WING, deck::PAZY_WING_NAME),
+        (
+            "pazy_wing_noskin",
+            deck::PAZY_WING_NOSKIN,
+            deck::PAZY_WING_NOSKIN_NAME,
+        ),
     ]
 }
 

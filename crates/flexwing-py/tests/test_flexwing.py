@@ -453,3 +453,19 @@ def test_simulate_flies_the_free_aircraft_from_its_trim(cli, tmp_path):
     assert data == report
     _, history = _csv(tmp_path / "out" / "history.csv")
     np.testing.assert_array_equal(r.history, history)
+
+
+def test_pazy_wing_modes_are_the_um_nast_beam_values(cli):
+    # The shipped Pazy wing with its skin, undeformed, in vacuo: within 1 % of the UM/NAST beam
+    # model built from the same data (shared/data/pazy/README.md: 4.1906, 28.493, 41.879,
+    # 83.065, 105.89 Hz; crates/flexwing/tests/pazy.rs checks the same in Rust), and the same
+    # report as `flexwing modes models/pazy-wing.toml`.
+    r = flexwing.modes(flexwing.models.pazy_wing(), count=5)
+    um_nast = [4.1906, 28.493, 41.879, 83.065, 105.89]
+    np.testing.assert_allclose(r.frequencies_hz, um_nast, rtol=0.01)
+    path = str(ROOT / "models" / "pazy-wing.toml")
+    from_file = flexwing.modes(flexwing.Deck.load(path), count=5)
+    np.testing.assert_array_equal(from_file.eigenvalues, r.eigenvalues)
+    code, data, err = cli("modes", path, "--count", "5")
+    assert code == 0, err
+    assert from_file.to_dict() == data
