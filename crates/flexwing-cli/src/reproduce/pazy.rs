@@ -484,8 +484,9 @@ fn hump(dir: &Path, report: &mut String) -> Result<serde_json::Value> {
         "root angle of attack [deg]",
         "speed [m/s]",
     )
-    .with_series(Series::new("flexwing onset", onsets, Style::LinePoints).colored(0))
-    .with_series(Series::new("flexwing offset", offsets, Style::LinePoints).colored(0))
+    // Onset (lower) and offset (upper) bound the flutter region: one legend entry per source.
+    .with_series(Series::new("flexwing onset/offset", onsets, Style::LinePoints).colored(0))
+    .with_series(Series::new("", offsets, Style::LinePoints).colored(0))
     .with_series(
         Series::new(
             "UM/NAST JFS onset/offset",
