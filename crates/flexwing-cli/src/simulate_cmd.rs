@@ -192,7 +192,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     // support that is a deck error, which the aircraft path reports).
     let deck = read_deck(&args.deck, BUILTIN_WING)?;
     check_memory(&deck)?;
-    let mut sim = jobs::prepare_simulation(deck, &request).map_err(flag_error)?;
+    let sim = jobs::prepare_simulation(deck, &request).map_err(flag_error)?;
     for note in &sim.notes {
         eprintln!("note: --{note}");
     }
@@ -231,10 +231,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
             .with_context(|| format!("--frames: cannot create {}", frames_dir.display()))?;
     }
     let mut frame_index: Vec<Vec<f64>> = Vec::new();
-    // The observer reads shapes from its own copy of the system while the march holds it.
-    let system = sim.system.clone();
     let vtk = if args.vtk {
-        Some(VtkOutput::new(&dir, &sim.model, &system)?)
+        Some(VtkOutput::new(&dir, &sim.model, &sim.system)?)
     } else {
         None
     };
@@ -244,7 +242,8 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     let mut write_error: Option<anyhow::Error> = None;
     // The number of states observed so far: the step of the current one.
     let mut step = 0_usize;
-    let run = sim.run(&mut |t, x, row| {
+    let mut state = sim.start.clone();
+    let run = sim.run(&mut state, &mut |system, t, x, row| {
         if write_error.is_none() {
             if let Err(err) = csv.push(&row.values) {
                 write_error = Some(err);
@@ -296,7 +295,7 @@ pub fn run(args: &SimulateArgs) -> Result<()> {
     bar.finish_and_clear();
     let end_time = run.output.end_time_s;
     if let Some(path) = &args.save_state {
-        write_march_state(path, &sim.state)?;
+        write_march_state(path, &state)?;
     }
     if let Some(err) = write_error {
         return Err(err);

@@ -441,13 +441,13 @@ fn run_simulate(
             restart,
             plain_element,
         };
-        let mut sim = jobs::prepare_simulation(read(&source)?, &request)?;
-        let system = sim.system.clone();
-        let n_nodes = system.n_nodes();
+        let sim = jobs::prepare_simulation(read(&source)?, &request)?;
+        let n_nodes = sim.system.n_nodes();
         let (mut history, mut watched) = (Vec::new(), Vec::new());
         let (mut shapes, mut frame_times) = (Vec::new(), Vec::new());
         let mut step = 0_usize;
-        let run = sim.run(&mut |t, x, row| {
+        let mut state = sim.start.clone();
+        let run = sim.run(&mut state, &mut |system, t, x, row| {
             history.push(row.values);
             watched.extend(row.watched.iter().flatten());
             if frames.is_some_and(|k| step.is_multiple_of(k)) {
@@ -470,7 +470,7 @@ fn run_simulate(
             frames: shapes,
             frame_times,
             n_nodes,
-            end_state: serde_json::to_string(&sim.state).expect("a march state serialises"),
+            end_state: serde_json::to_string(&state).expect("a march state serialises"),
             steady: sim.steady,
         })
     })?;

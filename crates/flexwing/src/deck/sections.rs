@@ -405,30 +405,11 @@ pub(crate) fn compliance_of_stiffness4(
     field: &str,
     rows: &[Vec<f64>],
 ) -> Result<Matrix6<f64>, FieldError> {
-    if rows.len() != 4 || rows.iter().any(|r| r.len() != 4) {
-        let shape: Vec<String> = rows.iter().map(|r| r.len().to_string()).collect();
-        return Err(FieldError::new(
-            field,
-            format!(
-                "must be a 4x4 array of numbers (extension, torsion, bending about b2, bending \
-                 about b3; got {} rows of lengths [{}])",
-                rows.len(),
-                shape.join(", ")
-            ),
-        ));
-    }
-    let mut k = nalgebra::Matrix4::zeros();
-    for (i, row) in rows.iter().enumerate() {
-        for (j, &v) in row.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(FieldError::new(
-                    format!("{field}[{i}][{j}]"),
-                    format!("must be finite (got {v})"),
-                ));
-            }
-            k[(i, j)] = v;
-        }
-    }
+    let k: nalgebra::Matrix4<f64> = square_matrix(
+        field,
+        rows,
+        "extension, torsion, bending about b2, bending about b3; ",
+    )?;
     for i in 0..4 {
         for j in 0..i {
             let scale = (k[(i, i)].abs() * k[(j, j)].abs())
@@ -471,18 +452,29 @@ pub(crate) fn compliance_of_stiffness4(
 
 /// A 6x6 matrix from nested arrays, checking the shape and that all entries are finite.
 fn matrix6(field: &str, rows: &[Vec<f64>]) -> Result<Matrix6<f64>, FieldError> {
-    if rows.len() != 6 || rows.iter().any(|r| r.len() != 6) {
+    square_matrix(field, rows, "")
+}
+
+/// An N x N matrix from nested arrays, checking the shape and that all entries are finite;
+/// `meaning` (empty, or e.g. "extension, torsion, ...; ") starts the parenthesis of the shape
+/// error.
+fn square_matrix<const N: usize>(
+    field: &str,
+    rows: &[Vec<f64>],
+    meaning: &str,
+) -> Result<nalgebra::SMatrix<f64, N, N>, FieldError> {
+    if rows.len() != N || rows.iter().any(|r| r.len() != N) {
         let shape: Vec<String> = rows.iter().map(|r| r.len().to_string()).collect();
         return Err(FieldError::new(
             field,
             format!(
-                "must be a 6x6 array of numbers (got {} rows of lengths [{}])",
+                "must be a {N}x{N} array of numbers ({meaning}got {} rows of lengths [{}])",
                 rows.len(),
                 shape.join(", ")
             ),
         ));
     }
-    let mut m = Matrix6::zeros();
+    let mut m = nalgebra::SMatrix::<f64, N, N>::zeros();
     for (i, row) in rows.iter().enumerate() {
         for (j, &v) in row.iter().enumerate() {
             if !v.is_finite() {

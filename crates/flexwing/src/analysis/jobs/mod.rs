@@ -9,8 +9,9 @@ use serde::Serialize;
 
 mod simulate;
 pub use simulate::{
-    parse_scheme, prepare_simulation, HistoryRow, ReleaseReport, SimulateOutput, SimulateRequest,
-    SimulateRun, Simulation, StepFailure, HISTORY_COLUMNS, MAX_STEPS, WATCHED_COLUMNS,
+    parse_scheme, prepare_simulation, HistoryRow, Observer, ReleaseReport, SimulateOutput,
+    SimulateRequest, SimulateRun, Simulation, StepFailure, HISTORY_COLUMNS, MAX_STEPS,
+    WATCHED_COLUMNS,
 };
 
 use crate::aircraft::rigid;

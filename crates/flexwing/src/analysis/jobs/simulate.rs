@@ -445,8 +445,9 @@ pub struct Simulation {
     pub inputs: Inputs,
     /// The steady state (or trim) the history is measured from.
     pub steady: Vec<f64>,
-    /// The march state: the released state, or the restart; advanced by [`Simulation::run`].
-    pub state: MarchState,
+    /// The march state it starts from: the released state, or the restart (a copy is what
+    /// [`Simulation::run`] advances).
+    pub start: MarchState,
     /// The step parameters.
     pub params: TransientParams,
     /// The release mode, as the report gives it.
@@ -462,7 +463,6 @@ pub struct Simulation {
     /// Notes for the user (e.g. `stall` found no member to act on).
     pub notes: Vec<String>,
     probe: Probe,
-    tol: Option<f64>,
     duration: f64,
 }
 
@@ -603,11 +603,11 @@ fn free_flight_start(deck: Deck, request: &SimulateRequest) -> Result<Start, Job
             flight_mode: wanted.to_owned(),
             eigenvalue: [mode.eigenvalue.re, mode.eigenvalue.im],
         },
-        inputs: trim.inputs.clone(),
+        inputs: trim.inputs,
         newton: params.newton,
-        system: a.flight.dynamics.clone(),
-        model: a.model.clone(),
-        x0: trim.steady.x.clone(),
+        system: a.flight.dynamics,
+        model: a.model,
+        x0: trim.steady.x,
         released,
     })
 }
@@ -728,7 +728,7 @@ pub fn prepare_simulation(
         model: start.model,
         inputs,
         steady: start.x0,
-        state,
+        start: state,
         params,
         release: start.release,
         release_title: start.release_title,
@@ -736,10 +736,12 @@ pub fn prepare_simulation(
         growth_rate,
         notes,
         probe,
-        tol: request.tol,
         duration,
     })
 }
+
+/// What [`Simulation::run`] calls at every state: `(system, t, x, row)`.
+pub type Observer<'a> = dyn FnMut(&System, f64, &[f64], &HistoryRow) + 'a;
 
 /// The result of [`Simulation::run`].
 #[derive(Debug, Clone)]
@@ -790,7 +792,7 @@ impl Simulation {
 
     /// Time of the first state from the start of the march [s] (non-zero on a restart).
     pub fn start_time(&self) -> f64 {
-        self.state.time - self.inputs.time
+        self.start.time - self.inputs.time
     }
 
     /// Length of the march [s].
@@ -803,15 +805,17 @@ impl Simulation {
         self.probe.row(&self.system, t, x)
     }
 
-    /// March from [`Simulation::state`], calling `observe(t, x, row)` at every state (the
-    /// first one too); `self.state` ends at the last completed step. A step that fails ends
+    /// March `state` (a copy of [`Simulation::start`], or a state this march left), calling
+    /// `observe(system, t, x, row)` at every state (the first one too; `system` is
+    /// [`Simulation::system`], for shapes of `x`); `state` ends at the last completed step. A step that fails ends
     /// the march: it is a result (with `output.failure`), with the history up to it; an error
     /// here means the march could not start.
     pub fn run(
-        &mut self,
-        observe: &mut dyn FnMut(f64, &[f64], &HistoryRow),
+        &self,
+        state: &mut MarchState,
+        observe: &mut Observer<'_>,
     ) -> Result<SimulateRun, JobError> {
-        let t_start = self.start_time();
+        let t_start = state.time - self.inputs.time;
         let march = Transient::at(&self.system, &self.inputs)
             .map_err(JobError::solve("the march cannot start"))?;
         let mut peaks: Vec<f64> = Vec::new();
@@ -820,16 +824,16 @@ impl Simulation {
         let mut see = |t: f64, x: &[f64]| {
             let row = probe.row(system, t, x);
             peaks.push(row.values[3].abs().max(row.values[4].abs()));
-            observe(t, x, &row);
+            observe(system, t, x, &row);
         };
         let report = if self.forced {
-            march.run_from(&mut self.state, &self.params, &mut |t, x| {
+            march.run_from(state, &self.params, &mut |t, x| {
                 see(t, x);
                 true
             })
         } else {
             march.run_checked_from(
-                &mut self.state,
+                state,
                 &self.steady,
                 self.growth_rate,
                 &self.params,
@@ -837,7 +841,7 @@ impl Simulation {
             )
         }
         .map_err(JobError::solve("the march cannot start"))?;
-        let end_time = self.state.time - self.inputs.time;
+        let end_time = state.time - self.inputs.time;
         let peak_between = |from: usize, to: usize| {
             peaks[from.min(peaks.len())..to.min(peaks.len())]
                 .iter()
@@ -851,7 +855,7 @@ impl Simulation {
             watched_element: self.probe.watch,
             dt: self.params.dt,
             scheme: format!("{:?}", self.params.scheme),
-            adaptive_tolerance: self.tol,
+            adaptive_tolerance: self.params.adaptive.map(|c| c.tolerance),
             start_time_s: t_start,
             end_time_s: end_time,
             rejected_steps: report.rejected_steps,
